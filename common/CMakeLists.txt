@@ -1,0 +1,9 @@
+add_library(voxel_common STATIC
+  bit_volume.cc
+  draco_decoding.cc
+  grid.cc
+  mesh.cc
+  shapes.cc
+  status.cc
+)
+target_link_libraries(voxel_common PUBLIC glm::glm PRIVATE draco::draco)

@@ -1,0 +1,71 @@
+#include "common/bit_volume.h"
+
+#include <algorithm>
+#include <bit>
+
+namespace voxel {
+
+BitVolume::BitVolume(glm::uvec3 dims)
+    : dims_(dims), row_words_((size_t(dims.y) + 63) / 64),
+      words_(size_t(dims.x) * dims.z * row_words_, 0) {}
+
+uint64_t BitVolume::LastWordMask() const {
+  const uint32_t tail = dims_.y & 63;
+  return tail == 0 ? ~uint64_t(0) : (uint64_t(1) << tail) - 1;
+}
+
+void BitVolume::Clear() { std::fill(words_.begin(), words_.end(), 0); }
+
+void BitVolume::OrWith(const BitVolume& other) {
+  for (size_t i = 0; i < words_.size(); ++i) words_[i] |= other.words_[i];
+}
+
+uint64_t BitVolume::Count() const {
+  uint64_t n = 0;
+  for (uint64_t w : words_) n += std::popcount(w);
+  return n;
+}
+
+bool BitVolume::operator==(const BitVolume& other) const {
+  return dims_ == other.dims_ && words_ == other.words_;
+}
+
+std::vector<uint8_t> BitVolume::PackBits() const {
+  const uint64_t total = uint64_t(dims_.x) * dims_.y * dims_.z;
+  std::vector<uint8_t> out((total + 7) / 8, 0);
+  uint64_t pos = 0;
+  for (size_t r = 0; r < row_count(); ++r) {
+    const uint64_t* row = &words_[r * row_words_];
+    for (uint32_t y = 0; y < dims_.y; ++y, ++pos)
+      if ((row[y >> 6] >> (y & 63)) & 1u) out[pos >> 3] |= uint8_t(1u << (pos & 7));
+  }
+  return out;
+}
+
+void BitVolume::ForEachRun(const std::function<void(bool, uint64_t)>& fn) const {
+  bool current = false;
+  uint64_t length = 0;
+  for (size_t r = 0; r < row_count(); ++r) {
+    const uint64_t* row = &words_[r * row_words_];
+    uint32_t y = 0;
+    while (y < dims_.y) {
+      const uint64_t word = row[y >> 6];
+      const uint32_t in_word = std::min<uint32_t>(64 - (y & 63), dims_.y - y);
+      // Skip a whole stretch of equal bits inside this word at once.
+      uint64_t bits = (word >> (y & 63));
+      if (!current) bits = ~bits;
+      const uint32_t same = std::min<uint32_t>(std::countr_one(bits), in_word);
+      if (same > 0) {
+        length += same;
+        y += same;
+        continue;
+      }
+      if (length > 0) fn(current, length);
+      current = !current;
+      length = 0;
+    }
+  }
+  if (length > 0) fn(current, length);
+}
+
+}  // namespace voxel

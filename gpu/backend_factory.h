@@ -1,0 +1,29 @@
+// Picks the slice backend for a worker: GL on an EGL device when one exists, else the CPU.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "common/status.h"
+#include "gpu/slice_backend.h"
+
+namespace voxel::gpu {
+
+enum class BackendKind { kAuto, kGl, kCpu };
+
+struct BackendOptions {
+  BackendKind kind = BackendKind::kAuto;
+  // EGL device choice: "auto" (hardware first, e.g. NVIDIA; then Mesa's software device),
+  // "software", "hardware", or a device index as listed by eglQueryDevicesEXT.
+  std::string egl_device = "auto";
+  unsigned cpu_threads = 0;  // CPU backend threads; 0 = hardware concurrency
+};
+
+// kAuto falls back to the CPU when no EGL device or context can be made; kGl fails instead
+// (UNAVAILABLE with the EGL error). Must be called on the thread that will use the backend.
+StatusOr<std::unique_ptr<SliceBackend>> CreateBackend(const BackendOptions& options);
+
+// "auto" | "gl" | "cpu" -> kind; INVALID_ARGUMENT otherwise.
+StatusOr<BackendKind> ParseBackendKind(const std::string& text);
+
+}  // namespace voxel::gpu

@@ -1,0 +1,27 @@
+// Which columns of axis `axis` a triangle covers, and where it crosses them: the coverage rule
+// of slice_backend.h (integer edge functions on the 1/256 subpixel grid, fill rule for centers
+// on an edge) evaluated exactly. Shared by the CPU solid and leak computations.
+#pragma once
+
+#include <cstdint>
+
+#include <glm/vec3.hpp>
+
+namespace voxel::gpu {
+
+struct ColumnHit {
+  uint32_t i, j;        // column (u, v) indices
+  double depth;         // crossing position along w, grid units
+  double depth_tolerance;  // how far GL's float interpolation may put it
+  bool on_edge;         // the center lies exactly on an edge: the fill rule decided
+};
+
+// `p` are the triangle's snapped grid positions in (x, y, z); columns are limited to
+// [0, nu) x [0, nv). Calls fn(const ColumnHit&, bool covered) for every covered column, and
+// with covered == false for columns on an edge the fill rule gave away (ties to account).
+template <typename Fn>
+void RasterizeColumns(int axis, const glm::vec3 p[3], uint32_t nu, uint32_t nv, Fn&& fn);
+
+}  // namespace voxel::gpu
+
+#include "gpu/column_raster_impl.h"

@@ -1,0 +1,89 @@
+// Template body of RasterizeColumns; include column_raster.h instead.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "gpu/grid_space.h"
+
+namespace voxel::gpu {
+
+// Fill rule for a center exactly on an edge of a counter-clockwise (y-up) triangle: the edge
+// owns it when it goes down (a left edge) or is horizontal going right (a bottom edge). This is
+// GL's top-left rule seen in y-up window coordinates, as Mesa llvmpipe applies it (matched
+// exactly by gl_vs_cpu_gl_test). On a square it makes [min, max) of both plane axes inside.
+inline bool EdgeOwnsTies(int64_t dx, int64_t dy) { return dy < 0 || (dy == 0 && dx > 0); }
+
+template <typename Fn>
+void RasterizeColumns(int axis, const glm::vec3 p[3], uint32_t nu, uint32_t nv, Fn&& fn) {
+  const auto frame = AxisFrame(axis);
+  int64_t U[3], V[3];
+  double W[3];
+  for (int c = 0; c < 3; ++c) {
+    U[c] = int64_t(std::nearbyint(double(p[c][frame[0]]) * kSubpixelScale));
+    V[c] = int64_t(std::nearbyint(double(p[c][frame[1]]) * kSubpixelScale));
+    W[c] = p[c][frame[2]];
+  }
+  int64_t area = (U[1] - U[0]) * (V[2] - V[0]) - (V[1] - V[0]) * (U[2] - U[0]);
+  if (area == 0) return;  // edge-on: no column crosses it
+  if (area < 0) {
+    std::swap(U[1], U[2]);
+    std::swap(V[1], V[2]);
+    std::swap(W[1], W[2]);
+    area = -area;
+  }
+  // Pixel centers (i + 0.5) in subpixel units are 256 i + 128.
+  const int64_t half = int64_t(kSubpixelScale) / 2, one = int64_t(kSubpixelScale);
+  auto floor_div = [](int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
+  auto first_center = [&](int64_t lo) { return std::max<int64_t>(0, floor_div(lo - half + one - 1, one)); };
+  auto last_center = [&](int64_t hi, uint32_t n) {
+    return std::min<int64_t>(int64_t(n) - 1, floor_div(hi - half, one));
+  };
+  const int64_t i0 = first_center(std::min({U[0], U[1], U[2]}));
+  const int64_t i1 = last_center(std::max({U[0], U[1], U[2]}), nu);
+  const int64_t j0 = first_center(std::min({V[0], V[1], V[2]}));
+  const int64_t j1 = last_center(std::max({V[0], V[1], V[2]}), nv);
+  if (i0 > i1 || j0 > j1) return;
+
+  // Depth gradient per column step, for the tolerance of GL's float interpolation.
+  const double inv_area = 1.0 / double(area);
+  const double du = ((W[1] - W[0]) * double(V[2] - V[0]) - (W[2] - W[0]) * double(V[1] - V[0])) *
+                    inv_area * kSubpixelScale;
+  const double dv = ((W[2] - W[0]) * double(U[1] - U[0]) - (W[1] - W[0]) * double(U[2] - U[0])) *
+                    inv_area * kSubpixelScale;
+  const double slope_tolerance = 1e-4 * (1.0 + std::abs(du) + std::abs(dv));
+
+  int64_t dx[3], dy[3];
+  bool owns[3];
+  for (int e = 0; e < 3; ++e) {
+    const int a = e, b = (e + 1) % 3;
+    dx[e] = U[b] - U[a];
+    dy[e] = V[b] - V[a];
+    owns[e] = EdgeOwnsTies(dx[e], dy[e]);
+  }
+  for (int64_t j = j0; j <= j1; ++j) {
+    const int64_t py = j * one + half;
+    for (int64_t i = i0; i <= i1; ++i) {
+      const int64_t px = i * one + half;
+      int64_t E[3];
+      bool inside = true, on_edge = false;
+      for (int e = 0; e < 3 && inside; ++e) {
+        const int a = e;
+        E[e] = dx[e] * (py - V[a]) - dy[e] * (px - U[a]);
+        if (E[e] < 0 || (E[e] == 0 && !owns[e])) inside = false;
+        if (E[e] == 0) on_edge = true;
+      }
+      if (!inside) {
+        if (on_edge) fn(ColumnHit{uint32_t(i), uint32_t(j), 0.0, 0.0, true}, false);
+        continue;
+      }
+      // E[e] is twice the area opposite vertex (e + 2) % 3.
+      const double depth = (double(E[1]) * W[0] + double(E[2]) * W[1] + double(E[0]) * W[2]) * inv_area;
+      const double tol = slope_tolerance + std::abs(depth) * 0x1p-21;
+      fn(ColumnHit{uint32_t(i), uint32_t(j), depth, tol, on_edge}, true);
+    }
+  }
+}
+
+}  // namespace voxel::gpu

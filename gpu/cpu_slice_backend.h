@@ -1,0 +1,43 @@
+// The CPU reference: the rules of slice_backend.h evaluated with exact integer coverage tests
+// and double-precision depths. It is the oracle the GL backend is tested against and the
+// fallback when no EGL device exists. Multithreaded over triangles and rows.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "gpu/slice_backend.h"
+
+namespace voxel::gpu {
+
+// Why a CPU column/voxel may legitimately differ from the GL result (counted by tests).
+struct NearTies {
+  uint64_t coverage = 0;  // column centers exactly on a projected edge (fill-rule decided)
+  uint64_t depth = 0;     // crossings within tolerance of a voxel center
+};
+
+class CpuSliceBackend final : public SliceBackend {
+ public:
+  explicit CpuSliceBackend(unsigned threads = 0);
+
+  std::string Name() const override { return "cpu"; }
+  Status Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) override;
+  Status RenderPass(int axis, uint32_t pass, BitVolume* parity, BitVolume* odd_columns,
+                    uint32_t* draws, const CancelToken& cancel) override;
+  Status RenderSurface(BitVolume* surface, const CancelToken& cancel) override;
+
+  // When set, voxels whose value hinges on a near-tie are ORed into *ties per axis render (a
+  // depth near-tie marks its voxel, a coverage tie its whole column). For tests.
+  void set_tie_sink(BitVolume* ties) { tie_sink_ = ties; }
+
+ private:
+  unsigned threads_;
+  const PreparedMesh* mesh_ = nullptr;
+  const PassPlan* plan_ = nullptr;
+  Grid grid_;
+  std::vector<glm::vec3> positions_;  // snapped grid units
+  BitVolume diff_;                    // per-pass toggles before the prefix XOR
+  BitVolume* tie_sink_ = nullptr;
+};
+
+}  // namespace voxel::gpu

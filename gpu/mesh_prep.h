@@ -1,0 +1,53 @@
+// Mesh preparation on the CPU: weld, drop degenerate triangles, split into groups.
+//
+// Groups are the paper's "vertex grouping" (connected components through shared welded
+// vertices), made adaptive: open components whose boundary edges nearly coincide with the
+// boundary of another open component (seams of one surface exported as separate pieces) are
+// joined, because per-piece parity of such pieces is garbage while their joint parity is right.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "common/mesh.h"
+#include "common/status.h"
+
+namespace voxel::gpu {
+
+enum class Grouping {
+  kAdaptive,    // components, then open pieces with coinciding seams joined (default)
+  kComponents,  // the paper: connected components of the welded mesh only
+  kSingle,      // the whole mesh is one group (the paper's "traditional" method)
+};
+
+struct PrepOptions {
+  Grouping grouping = Grouping::kAdaptive;
+  // Open pieces are joined when their boundaries come within this distance (world units).
+  // The engine sets it to a fraction of a voxel.
+  double join_tolerance = 0.0;
+};
+
+struct Group {
+  uint32_t first_triangle = 0;  // range in PreparedMesh::triangles
+  uint32_t triangle_count = 0;
+  Box3 bounds;                  // of the group's vertices
+  // Closed = every welded edge is used by an even number of the group's triangles. Parity
+  // along any ray is then even, so the group can never leak and may be clipped to its box.
+  bool closed = false;
+};
+
+struct PreparedMesh {
+  std::vector<glm::vec3> positions;   // welded: each distinct position once
+  std::vector<glm::uvec3> triangles;  // non-degenerate, sorted by group
+  std::vector<Group> groups;
+  uint32_t triangles_in = 0;
+  uint32_t dropped_degenerate = 0;     // repeated welded index or zero area
+  uint32_t dropped_invalid = 0;        // index out of range or non-finite position
+  uint32_t components = 0;             // before adaptive joining
+};
+
+// Never fails on odd geometry (degenerate, non-manifold, inconsistent orientation are all
+// fine); out-of-range indices and non-finite positions drop their triangles and are counted.
+PreparedMesh PrepareMesh(const Mesh& mesh, const PrepOptions& options);
+
+}  // namespace voxel::gpu

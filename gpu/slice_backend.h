@@ -1,0 +1,51 @@
+// What the engine asks of a renderer: the parity slicemap of one pass along one axis, and the
+// conservative surface. GL (gpu/gl_slice_backend.h) and CPU (gpu/cpu_slice_backend.h) follow
+// the same rules, so their outputs agree voxel for voxel except at near-ties:
+//  - Columns: the column of axis a through voxel centers; a triangle covers a column when the
+//    column's center lies inside its projection, with vertices snapped to 1/256 voxel (the GL
+//    rasterizer's subpixel grid) and GL's fill rule for centers exactly on an edge (left and
+//    bottom edges own them).
+//  - Crossing depth d (grid units along a) at the column; voxel k is toggled when k + 0.5 >= d.
+//    So on every axis a voxel center exactly on a face is inside at min, outside at max.
+//  - A closed group's toggles are clipped to its VoxelBox along a; open groups are unclipped.
+//  - Open passes also report the parity of all crossings of each column (odd = leak).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "common/bit_volume.h"
+#include "common/grid.h"
+#include "common/status.h"
+#include "gpu/mesh_prep.h"
+#include "gpu/pass_plan.h"
+
+namespace voxel::gpu {
+
+class CancelToken;
+
+// One bit per column of axis `axis`, stored as a BitVolume of dims {rows, bits, 1} laid out so
+// that the engine can merge it with (x, z) rows of y bits: X -> rows z, bits y; Y -> rows x,
+// bits z; Z -> rows x, bits y.
+BitVolume MakeColumnMask(int axis, const Grid& grid);
+bool ColumnMaskBit(const BitVolume& mask, int axis, uint32_t x, uint32_t y, uint32_t z);
+
+class SliceBackend {
+ public:
+  virtual ~SliceBackend() = default;
+  // "cpu" or "gl: <GL_RENDERER>".
+  virtual std::string Name() const = 0;
+  // Takes the job's mesh; valid until the next Begin. Called once per job.
+  virtual Status Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) = 0;
+  // ORs the parity of plan.passes[pass] along `axis` into *parity (dims = grid dims). For open
+  // passes also ORs each column's total crossing parity into *odd_columns (MakeColumnMask
+  // layout); odd_columns may be null for closed passes. Adds the draws it made to *draws.
+  virtual Status RenderPass(int axis, uint32_t pass, BitVolume* parity, BitVolume* odd_columns,
+                            uint32_t* draws, const CancelToken& cancel) = 0;
+  // ORs every voxel whose box a triangle touches (exact triangle/box overlap) into *surface.
+  virtual Status RenderSurface(BitVolume* surface, const CancelToken& cancel) = 0;
+  // Time of the last calls split into drawing and reading back (GL); CPU reports all as draw.
+  virtual double TakeReadbackMs() { return 0.0; }
+};
+
+}  // namespace voxel::gpu

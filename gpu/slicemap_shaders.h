@@ -1,0 +1,74 @@
+// GLSL of the XOR slicemap pass (DESIGN.md section 2). One fragment per covered column sets the
+// bits of every voxel whose center lies behind the crossing, within the group's clip range;
+// glLogicOp(GL_XOR) turns the draw into per-column parity.
+#pragma once
+
+namespace voxel::gpu {
+
+inline constexpr const char* kSlicemapVertexShader = R"(#version 450 core
+layout(location = 0) in vec3 position;   // snapped grid units
+layout(location = 1) in uint group;
+uniform ivec3 frame;                     // components that are u, v, w
+uniform vec4 tile;                       // u0, v0, width, height in columns
+flat out uint v_group;
+out float v_depth;
+void main() {
+  float u = position[frame.x] - tile.x;
+  float v = position[frame.y] - tile.y;
+  gl_Position = vec4(u * (2.0 / tile.z) - 1.0, v * (2.0 / tile.w) - 1.0, 0.0, 1.0);
+  v_depth = position[frame.z];
+  v_group = group;
+}
+)";
+
+inline constexpr const char* kSlicemapFragmentShader = R"(#version 450 core
+flat in uint v_group;
+in float v_depth;
+// [group * 3 + axis]: clip range [x, y) of the toggles, z = sentinel slice (or ~0u), w unused.
+layout(std430, binding = 0) readonly buffer Ranges { uvec4 ranges[]; };
+uniform int axis;
+uniform int base;                        // first slice of this bit range
+layout(location = 0) out uvec4 o0;
+layout(location = 1) out uvec4 o1;
+layout(location = 2) out uvec4 o2;
+layout(location = 3) out uvec4 o3;
+layout(location = 4) out uvec4 o4;
+layout(location = 5) out uvec4 o5;
+layout(location = 6) out uvec4 o6;
+layout(location = 7) out uvec4 o7;
+
+uint mask32(int lo, int hi) {
+  lo = clamp(lo, 0, 32);
+  hi = clamp(hi, 0, 32);
+  if (lo >= hi) return 0u;
+  uint upper = hi == 32 ? 0xffffffffu : ((1u << uint(hi)) - 1u);
+  return upper & ~((1u << uint(lo)) - 1u);
+}
+
+uvec4 bits(int lo, int hi, int attachment) {
+  int b = attachment * 128;
+  return uvec4(mask32(lo - b, hi - b), mask32(lo - b - 32, hi - b - 32),
+               mask32(lo - b - 64, hi - b - 64), mask32(lo - b - 96, hi - b - 96));
+}
+
+void main() {
+  uvec4 range = ranges[v_group * 3u + uint(axis)];
+  // Voxel k toggles when its center k + 0.5 lies at or beyond the crossing.
+  float first = clamp(ceil(v_depth - 0.5), float(range.x), float(range.y));
+  int lo = int(first) - base;
+  int hi = int(range.y) - base;
+  // Open groups also toggle the sentinel slice one past the grid on every crossing, so its
+  // final bit is the column's crossing parity: odd means the group leaks there.
+  int s = range.z == 0xffffffffu ? -1 : int(range.z) - base;
+  o0 = bits(lo, hi, 0) ^ bits(s, s + 1, 0);
+  o1 = bits(lo, hi, 1) ^ bits(s, s + 1, 1);
+  o2 = bits(lo, hi, 2) ^ bits(s, s + 1, 2);
+  o3 = bits(lo, hi, 3) ^ bits(s, s + 1, 3);
+  o4 = bits(lo, hi, 4) ^ bits(s, s + 1, 4);
+  o5 = bits(lo, hi, 5) ^ bits(s, s + 1, 5);
+  o6 = bits(lo, hi, 6) ^ bits(s, s + 1, 6);
+  o7 = bits(lo, hi, 7) ^ bits(s, s + 1, 7);
+}
+)";
+
+}  // namespace voxel::gpu

@@ -1,0 +1,94 @@
+// The engine's interface: a mesh and a grid in, a bit-packed solid (and/or surface) volume out.
+//
+// Pipeline: PrepareMesh (weld, groups) -> PlanPasses (batching) -> per axis, every pass's parity
+// slicemap (SliceBackend: GL or CPU, same rules) -> per axis OR -> 2-of-3 vote -> optional
+// surface OR. gpu/ never includes gRPC or protobuf; callers convert at their boundary.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "common/bit_volume.h"
+#include "common/grid.h"
+#include "common/mesh.h"
+#include "common/status.h"
+#include "gpu/mesh_prep.h"
+
+namespace voxel::gpu {
+
+enum class Method { kGrouped, kTraditional, kAxisX, kAxisY, kAxisZ };
+enum class Mode { kSolid, kSurface, kSolidAndSurface };
+enum class Vote {
+  kLeakAware,  // a group whose column crosses its surface an odd number of times abstains there
+  kPlain,      // the paper: 2 of 3 axes, every group always votes
+};
+
+struct VoxelizeOptions {
+  Method method = Method::kGrouped;
+  Mode mode = Mode::kSolid;
+  Vote vote = Vote::kLeakAware;
+  bool batching = true;
+  // kGrouped only: kAdaptive (default) or kComponents (the paper's plain grouping).
+  Grouping grouping = Grouping::kAdaptive;
+  // Open pieces whose boundaries come this close (in voxels) are joined into one group.
+  double join_tolerance_voxels = 0.25;
+};
+
+// Cancellation and deadline for one job; checked between passes and bit ranges.
+class CancelToken {
+ public:
+  CancelToken() = default;
+  explicit CancelToken(std::chrono::steady_clock::time_point deadline) : deadline_(deadline) {}
+  void Cancel() { cancelled_.store(true, std::memory_order_relaxed); }
+  // OK, or CANCELLED / DEADLINE_EXCEEDED.
+  Status Check() const;
+
+ private:
+  std::atomic<bool> cancelled_{false};
+  std::optional<std::chrono::steady_clock::time_point> deadline_;
+};
+
+struct VoxelizeStats {
+  uint32_t triangles_in = 0;
+  uint32_t triangles_dropped = 0;
+  uint32_t components = 0;  // connected components before adaptive joining
+  uint32_t groups = 0;
+  uint32_t open_groups = 0;
+  std::array<uint32_t, 3> passes{0, 0, 0};  // draws per axis, counting bit ranges and tiles
+  uint64_t solid_voxels = 0;
+  std::map<std::string, double> stage_ms;   // prep, draw, readback, vote, surface, total
+  std::string backend;                      // "gl: <renderer>" or "cpu"
+};
+
+struct VoxelizeResult {
+  BitVolume volume;
+  VoxelizeStats stats;
+};
+
+// One per-axis rendering engine. Implementations: GlSliceBackend (gpu/gl_slice_backend.h) and
+// CpuSliceBackend (gpu/cpu_slice_backend.h). Not thread-safe: one job at a time per instance.
+class SliceBackend;
+
+class Voxelizer {
+ public:
+  explicit Voxelizer(std::unique_ptr<SliceBackend> backend);
+  ~Voxelizer();
+  Voxelizer(const Voxelizer&) = delete;
+  Voxelizer& operator=(const Voxelizer&) = delete;
+
+  StatusOr<VoxelizeResult> Voxelize(const Mesh& mesh, const Grid& grid,
+                                    const VoxelizeOptions& options,
+                                    const CancelToken& cancel) const;
+  SliceBackend& backend() const { return *backend_; }
+
+ private:
+  std::unique_ptr<SliceBackend> backend_;
+};
+
+}  // namespace voxel::gpu
