@@ -8,7 +8,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <initializer_list>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -22,6 +21,7 @@
 #include "common/mesh.h"
 #include "common/status.h"
 #include "gpu/backend_factory.h"
+#include "gpu/option_names.h"
 #include "gpu/slice_backend.h"
 #include "gpu/voxelizer.h"
 
@@ -103,14 +103,6 @@ std::optional<double> ParseDouble(const std::string& text) {
   return v;
 }
 
-template <typename T>
-std::optional<T> Choose(const std::string& text,
-                        std::initializer_list<std::pair<const char*, T>> choices) {
-  for (const auto& [name, value] : choices)
-    if (text == name) return value;
-  return std::nullopt;
-}
-
 // Returns the config, or the usage error.
 std::optional<UsageError> ParseFlags(int argc, char** argv, Config* config) {
   bool have_resolution = false;
@@ -160,34 +152,22 @@ std::optional<UsageError> ParseFlags(int argc, char** argv, Config* config) {
       config->padding = *n;
     } else if (flag == "--method") {
       auto v = value();
-      auto m = v ? Choose<gpu::Method>(*v, {{"grouped", gpu::Method::kGrouped},
-                                            {"traditional", gpu::Method::kTraditional},
-                                            {"x", gpu::Method::kAxisX},
-                                            {"y", gpu::Method::kAxisY},
-                                            {"z", gpu::Method::kAxisZ}})
-                 : std::nullopt;
+      auto m = v ? gpu::ParseMethod(*v) : std::nullopt;
       if (!m) return bad("must be grouped, traditional, x, y or z");
       config->options.method = *m;
     } else if (flag == "--mode") {
       auto v = value();
-      auto m = v ? Choose<gpu::Mode>(*v, {{"solid", gpu::Mode::kSolid},
-                                          {"surface", gpu::Mode::kSurface},
-                                          {"solid+surface", gpu::Mode::kSolidAndSurface}})
-                 : std::nullopt;
+      auto m = v ? gpu::ParseMode(*v) : std::nullopt;
       if (!m) return bad("must be solid, surface or solid+surface");
       config->options.mode = *m;
     } else if (flag == "--vote") {
       auto v = value();
-      auto m = v ? Choose<gpu::Vote>(
-                       *v, {{"leak-aware", gpu::Vote::kLeakAware}, {"plain", gpu::Vote::kPlain}})
-                 : std::nullopt;
+      auto m = v ? gpu::ParseVote(*v) : std::nullopt;
       if (!m) return bad("must be leak-aware or plain");
       config->options.vote = *m;
     } else if (flag == "--grouping") {
       auto v = value();
-      auto m = v ? Choose<gpu::Grouping>(*v, {{"adaptive", gpu::Grouping::kAdaptive},
-                                              {"components", gpu::Grouping::kComponents}})
-                 : std::nullopt;
+      auto m = v ? gpu::ParseGrouping(*v) : std::nullopt;
       if (!m) return bad("must be adaptive or components");
       config->options.grouping = *m;
     } else if (flag == "--no-batching") {

@@ -62,6 +62,10 @@ StatusOr<Grid> FitGrid(const Box3& mesh_bounds, const GridOptions& options) {
     grid.dims[a] = uint32_t(n);
     grid.origin[a] = center[a] - 0.5 * n * h;
   }
+  if (grid.VoxelCount() > options.max_voxels)
+    return ResourceExhausted("grid: " + std::to_string(grid.dims.x) + "x" + std::to_string(grid.dims.y) +
+                             "x" + std::to_string(grid.dims.z) + " voxels exceed the limit of " +
+                             std::to_string(options.max_voxels) + " voxels");
   return grid;
 }
 

@@ -32,12 +32,15 @@ struct GridOptions {
   uint32_t padding = 0;            // empty voxels added on every side
   bool cubic = false;              // make nx == ny == nz (binvox needs it); the box stays centered
   uint32_t max_dim = 4096;         // refuse grids with a longer axis
+  // Refuse grids with more voxels (RESOURCE_EXHAUSTED): the engine holds about eight bit
+  // volumes of the grid at once, so 2^31 voxels is ~2 GiB of working memory.
+  uint64_t max_voxels = uint64_t(1) << 31;
 };
 
 // Fits a grid around `mesh_bounds` (or options.bounds). Along the longest axis the box spans
 // exactly `resolution` voxels; shorter axes get the fewest voxels that cover the box, centered.
 // Errors: INVALID_ARGUMENT naming the option (zero/negative/non-finite sizes, empty box, an
-// axis over max_dim).
+// axis over max_dim); RESOURCE_EXHAUSTED when the grid has more than max_voxels voxels.
 StatusOr<Grid> FitGrid(const Box3& mesh_bounds, const GridOptions& options);
 
 }  // namespace voxel

@@ -1,6 +1,7 @@
 # The engine: mesh preparation, pass planning, CPU and GL slice backends, the vote.
 add_library(voxel_engine STATIC
   backend_factory.cc
+  context_pool.cc
   cpu_slice_backend.cc
   cpu_surface.cc
   egl_context.cc
@@ -9,6 +10,7 @@ add_library(voxel_engine STATIC
   gl_slice_backend.cc
   grid_space.cc
   mesh_prep.cc
+  option_names.cc
   pass_plan.cc
   triangle_box.cc
   vote.cc

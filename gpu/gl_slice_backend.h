@@ -38,16 +38,18 @@ class GlSliceBackend final : public SliceBackend {
   Status Init();
   Status EnsureTargets(uint32_t width, uint32_t height);
   void ScatterRange(int axis, uint32_t u0, uint32_t v0, uint32_t width, uint32_t height,
-                    uint32_t base, uint32_t attachments, BitVolume* parity, BitVolume* odd);
+                    uint32_t base, uint32_t attachments, BitVolume* parity, BitVolume* odd,
+                    uint32_t odd_slice);
 
   std::unique_ptr<EglContext> context_;  // declared first: destroyed last
-  GlProgram program_;
+  GlProgram programs_[kAttachments];  // by attachment count - 1
+  GlProgram surface_program_;
+  GlBuffer surface_bits_;
   GlVertexArray vao_;
   GlBuffer positions_, groups_, indices_, ranges_;
   GlFramebuffer framebuffer_;
   GlTexture targets_[kAttachments];
   uint32_t target_width_ = 0, target_height_ = 0;
-  GLint uniform_frame_ = -1, uniform_tile_ = -1, uniform_axis_ = -1, uniform_base_ = -1;
 
   // Per job.
   const PreparedMesh* mesh_ = nullptr;
@@ -55,6 +57,7 @@ class GlSliceBackend final : public SliceBackend {
   Grid grid_;
   std::vector<glm::vec3> snapped_;
   std::vector<std::pair<uint32_t, uint32_t>> pass_indices_;  // first index, count per pass
+  std::vector<uint32_t> odd_slice_;  // per group * 3 + axis: slice holding the crossing parity
   std::vector<uint32_t> staging_;
   double readback_ms_ = 0.0;
 };

@@ -21,21 +21,16 @@ void main() {
 }
 )";
 
-inline constexpr const char* kSlicemapFragmentShader = R"(#version 450 core
+// Compiled once per attachment count (1..8) with "#define ATTACHMENTS n" inserted after the
+// version line: a short axis then computes and writes only the words it has.
+inline constexpr const char* kSlicemapFragmentShader = R"(
 flat in uint v_group;
 in float v_depth;
 // [group * 3 + axis]: clip range [x, y) of the toggles, z = sentinel slice (or ~0u), w unused.
 layout(std430, binding = 0) readonly buffer Ranges { uvec4 ranges[]; };
 uniform int axis;
 uniform int base;                        // first slice of this bit range
-layout(location = 0) out uvec4 o0;
-layout(location = 1) out uvec4 o1;
-layout(location = 2) out uvec4 o2;
-layout(location = 3) out uvec4 o3;
-layout(location = 4) out uvec4 o4;
-layout(location = 5) out uvec4 o5;
-layout(location = 6) out uvec4 o6;
-layout(location = 7) out uvec4 o7;
+layout(location = 0) out uvec4 o[ATTACHMENTS];
 
 uint mask32(int lo, int hi) {
   lo = clamp(lo, 0, 32);
@@ -60,14 +55,7 @@ void main() {
   // Open groups also toggle the sentinel slice one past the grid on every crossing, so its
   // final bit is the column's crossing parity: odd means the group leaks there.
   int s = range.z == 0xffffffffu ? -1 : int(range.z) - base;
-  o0 = bits(lo, hi, 0) ^ bits(s, s + 1, 0);
-  o1 = bits(lo, hi, 1) ^ bits(s, s + 1, 1);
-  o2 = bits(lo, hi, 2) ^ bits(s, s + 1, 2);
-  o3 = bits(lo, hi, 3) ^ bits(s, s + 1, 3);
-  o4 = bits(lo, hi, 4) ^ bits(s, s + 1, 4);
-  o5 = bits(lo, hi, 5) ^ bits(s, s + 1, 5);
-  o6 = bits(lo, hi, 6) ^ bits(s, s + 1, 6);
-  o7 = bits(lo, hi, 7) ^ bits(s, s + 1, 7);
+  for (int a = 0; a < ATTACHMENTS; ++a) o[a] = bits(lo, hi, a) ^ bits(s, s + 1, a);
 }
 )";
 

@@ -29,6 +29,7 @@ gtest_discover_tests(client_tests DISCOVERY_TIMEOUT 60)
 
 # Tests that need an EGL device (named *_gl_test; they skip with a reason when none exists).
 add_executable(gl_tests
+  gpu/context_pool_gl_test.cc
   gpu/gl_vs_cpu_gl_test.cc
 )
 target_link_libraries(gl_tests PRIVATE voxel_engine voxel_client_io GTest::gtest_main)
@@ -36,6 +37,7 @@ target_compile_definitions(gl_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}
 gtest_discover_tests(gl_tests DISCOVERY_TIMEOUT 120)
 
 add_executable(engine_tests
+  gpu/context_pool_test.cc
   gpu/voxelizer_test.cc
 )
 target_link_libraries(engine_tests PRIVATE voxel_engine GTest::gtest_main)

@@ -198,5 +198,14 @@ TEST(GridTest, RejectsEmptyMeshAndCoincidentVertices) {
   EXPECT_EQ(g->dims, glm::uvec3(1, 1, 1));
 }
 
+TEST(GridTest, TooManyVoxelsIsResourceExhausted) {
+  GridOptions options;
+  options.resolution = 2048;
+  const StatusOr<Grid> g = FitGrid(MakeBounds({0, 0, 0}, {1, 1, 1}), options);
+  EXPECT_EQ(g.status().code(), StatusCode::kResourceExhausted);
+  options.max_voxels = uint64_t(1) << 34;
+  EXPECT_TRUE(FitGrid(MakeBounds({0, 0, 0}, {1, 1, 1}), options).ok());
+}
+
 }  // namespace
 }  // namespace voxel

@@ -31,19 +31,27 @@ class GlVsCpuTest : public ::testing::Test {
     return result.ok() ? std::move(result).value().volume : BitVolume(grid.dims);
   }
 
-  // Every method on the same mesh; returns the total number of tolerated differences.
+  // Every method, and the surface modes, on the same mesh.
   void ExpectSame(const Mesh& mesh, const Grid& grid, const char* name) {
-    for (Method method : {Method::kAxisX, Method::kAxisY, Method::kAxisZ, Method::kGrouped,
-                          Method::kTraditional}) {
+    struct Case {
+      Method method;
+      Mode mode;
+    };
+    for (Case c : {Case{Method::kAxisX, Mode::kSolid}, Case{Method::kAxisY, Mode::kSolid},
+                   Case{Method::kAxisZ, Mode::kSolid}, Case{Method::kGrouped, Mode::kSolid},
+                   Case{Method::kTraditional, Mode::kSolid}, Case{Method::kGrouped, Mode::kSurface},
+                   Case{Method::kGrouped, Mode::kSolidAndSurface}}) {
+      const Method method = c.method;
       VoxelizeOptions options;
       options.method = method;
+      options.mode = c.mode;
       BitVolume ties(grid.dims);
       const BitVolume cpu = RunCpu(mesh, grid, options, &ties);
       const BitVolume gl = RunGl(mesh, grid, options);
       const Difference d = Compare(cpu, gl, ties);
-      EXPECT_EQ(d.outside_ties, 0u) << name << " method " << int(method);
-      std::printf("[ %s method %d ] solid %llu, tie voxels %llu, differing at ties %llu\n", name,
-                  int(method), (unsigned long long)cpu.Count(), (unsigned long long)ties.Count(),
+      EXPECT_EQ(d.outside_ties, 0u) << name << " method " << int(method) << " mode " << int(c.mode);
+      std::printf("[ %s method %d mode %d ] solid %llu, tie voxels %llu, differing at ties %llu\n", name,
+                  int(method), int(c.mode), (unsigned long long)cpu.Count(), (unsigned long long)ties.Count(),
                   (unsigned long long)d.at_ties);
     }
   }
@@ -99,6 +107,15 @@ TEST_P(GlVsCpuRealMeshTest, RealMeshMatchesCpu) {
   StatusOr<Mesh> mesh = client::LoadMesh(std::string(VOXEL_TEST_DATA) + "/" + GetParam());
   ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
   ExpectSame(*mesh, FitOrDie(*mesh, 96), GetParam());
+}
+
+TEST_F(GlVsCpuTest, OpenMeshReachingTheLastVoxelCenterMatchesCpu) {
+  // No padding: the mesh spans the grid, so crossings lie beyond the last voxel center and the
+  // leak flag needs its own slice (one past the grid) instead of the last voxel's bit.
+  StatusOr<Mesh> mesh = client::LoadMesh(std::string(VOXEL_TEST_DATA) + "/teapot.obj");
+  ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
+  ExpectSame(*mesh, FitOrDie(*mesh, 64, 0), "teapot unpadded");
+  ExpectSame(*mesh, FitOrDie(*mesh, 128, 0), "teapot unpadded 128");
 }
 
 INSTANTIATE_TEST_SUITE_P(Meshes, GlVsCpuRealMeshTest,
