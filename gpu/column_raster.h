@@ -16,11 +16,12 @@ struct ColumnHit {
   bool on_edge;         // the center lies exactly on an edge: the fill rule decided
 };
 
-// `p` are the triangle's snapped grid positions in (x, y, z); columns are limited to
-// [0, nu) x [0, nv). Calls fn(const ColumnHit&, bool covered) for every covered column, and
+// `p` are the triangle's grid positions in (x, y, z) (float, as GL gets them, or double for
+// the exact mode); in-plane coordinates are snapped to 2^-subpixel_bits; columns are limited
+// to [0, nu) x [0, nv). Calls fn(const ColumnHit&, bool covered) for every covered column, and
 // with covered == false for columns on an edge the fill rule gave away (ties to account).
-template <typename Fn>
-void RasterizeColumns(int axis, const glm::vec3 p[3], uint32_t nu, uint32_t nv, Fn&& fn);
+template <typename Vec, typename Fn>
+void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn);
 
 }  // namespace voxel::gpu
 

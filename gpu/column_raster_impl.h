@@ -15,16 +15,27 @@ namespace voxel::gpu {
 // exactly by gl_vs_cpu_gl_test). On a square it makes [min, max) of both plane axes inside.
 inline bool EdgeOwnsTies(int64_t dx, int64_t dy) { return dy < 0 || (dy == 0 && dx > 0); }
 
-template <typename Fn>
-void RasterizeColumns(int axis, const glm::vec3 p[3], uint32_t nu, uint32_t nv, Fn&& fn) {
+template <typename Vec, typename Fn>
+void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn) {
   const auto frame = AxisFrame(axis);
+  const double scale = std::ldexp(1.0, subpixel_bits);
   int64_t U[3], V[3];
   double W[3];
   for (int c = 0; c < 3; ++c) {
-    U[c] = int64_t(std::nearbyint(double(p[c][frame[0]]) * kSubpixelScale));
-    V[c] = int64_t(std::nearbyint(double(p[c][frame[1]]) * kSubpixelScale));
-    W[c] = p[c][frame[2]];
+    U[c] = SnapToSubpixel(double(p[c][frame[0]]), subpixel_bits);
+    V[c] = SnapToSubpixel(double(p[c][frame[1]]), subpixel_bits);
+    W[c] = double(p[c][frame[2]]);
   }
+  // Depth comes from the unsnapped plane, so snapping moves only which columns a triangle
+  // covers, never where it crosses them; clamping to the triangle's depth range keeps columns
+  // that snapping added near a steep triangle's edge on the triangle.
+  const glm::dvec3 q0(p[0][frame[0]], p[0][frame[1]], p[0][frame[2]]);
+  const glm::dvec3 q1(p[1][frame[0]], p[1][frame[1]], p[1][frame[2]]);
+  const glm::dvec3 q2(p[2][frame[0]], p[2][frame[1]], p[2][frame[2]]);
+  const glm::dvec3 e1 = q1 - q0, e2 = q2 - q0;
+  const double nu_ = e1.y * e2.z - e1.z * e2.y, nv_ = e1.z * e2.x - e1.x * e2.z;
+  const double nw_ = e1.x * e2.y - e1.y * e2.x;
+  const double w_min = std::min({W[0], W[1], W[2]}), w_max = std::max({W[0], W[1], W[2]});
   int64_t area = (U[1] - U[0]) * (V[2] - V[0]) - (V[1] - V[0]) * (U[2] - U[0]);
   if (area == 0) return;  // edge-on: no column crosses it
   if (area < 0) {
@@ -33,8 +44,8 @@ void RasterizeColumns(int axis, const glm::vec3 p[3], uint32_t nu, uint32_t nv, 
     std::swap(W[1], W[2]);
     area = -area;
   }
-  // Pixel centers (i + 0.5) in subpixel units are 256 i + 128.
-  const int64_t half = int64_t(kSubpixelScale) / 2, one = int64_t(kSubpixelScale);
+  // Pixel centers (i + 0.5) in subpixel units are one * i + half.
+  const int64_t half = int64_t(scale) / 2, one = int64_t(scale);
   auto floor_div = [](int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
   auto first_center = [&](int64_t lo) { return std::max<int64_t>(0, floor_div(lo - half + one - 1, one)); };
   auto last_center = [&](int64_t hi, uint32_t n) {
@@ -49,9 +60,9 @@ void RasterizeColumns(int axis, const glm::vec3 p[3], uint32_t nu, uint32_t nv, 
   // Depth gradient per column step, for the tolerance of GL's float interpolation.
   const double inv_area = 1.0 / double(area);
   const double du = ((W[1] - W[0]) * double(V[2] - V[0]) - (W[2] - W[0]) * double(V[1] - V[0])) *
-                    inv_area * kSubpixelScale;
+                    inv_area * scale;
   const double dv = ((W[2] - W[0]) * double(U[1] - U[0]) - (W[1] - W[0]) * double(U[2] - U[0])) *
-                    inv_area * kSubpixelScale;
+                    inv_area * scale;
   const double slope_tolerance = 1e-4 * (1.0 + std::abs(du) + std::abs(dv));
 
   int64_t dx[3], dy[3];
@@ -79,7 +90,11 @@ void RasterizeColumns(int axis, const glm::vec3 p[3], uint32_t nu, uint32_t nv, 
         continue;
       }
       // E[e] is twice the area opposite vertex (e + 2) % 3.
-      const double depth = (double(E[1]) * W[0] + double(E[2]) * W[1] + double(E[0]) * W[2]) * inv_area;
+      const double depth =
+          nw_ != 0.0 ? std::clamp(q0.z + (-nu_ / nw_) * (double(i) + 0.5 - q0.x) +
+                                      (-nv_ / nw_) * (double(j) + 0.5 - q0.y),
+                                  w_min, w_max)
+                     : (double(E[1]) * W[0] + double(E[2]) * W[1] + double(E[0]) * W[2]) * inv_area;
       const double tol = slope_tolerance + std::abs(depth) * 0x1p-21;
       fn(ColumnHit{uint32_t(i), uint32_t(j), depth, tol, on_edge}, true);
     }

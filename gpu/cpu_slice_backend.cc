@@ -80,14 +80,20 @@ void PrefixXor(int axis, BitVolume* v, unsigned threads) {
 
 }  // namespace
 
-CpuSliceBackend::CpuSliceBackend(unsigned threads)
-    : threads_(threads ? threads : std::max(1u, std::thread::hardware_concurrency())) {}
+CpuSliceBackend::CpuSliceBackend(unsigned threads, CpuPrecision precision)
+    : threads_(threads ? threads : std::max(1u, std::thread::hardware_concurrency())),
+      precision_(precision) {}
 
 Status CpuSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) {
   mesh_ = &mesh;
   plan_ = &plan;
   grid_ = grid;
-  positions_ = SnappedGridPositions(mesh, grid);
+  if (precision_ == CpuPrecision::kExact) {
+    positions_ = GridPositionsExact(mesh, grid);
+  } else {
+    const std::vector<glm::vec3> rounded = GridPositions(mesh, grid);
+    positions_.assign(rounded.begin(), rounded.end());
+  }
   if (diff_.dims() != grid.dims) diff_ = BitVolume(grid.dims);
   return Status::Ok();
 }
@@ -109,8 +115,9 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, BitVolume* par
     ParallelFor(group.triangle_count, threads_, [&](size_t b, size_t e) {
       for (size_t t = group.first_triangle + b; t < group.first_triangle + e; ++t) {
         const glm::uvec3 tri = mesh_->triangles[t];
-        const glm::vec3 p[3] = {positions_[tri[0]], positions_[tri[1]], positions_[tri[2]]};
-        RasterizeColumns(axis, p, nu, nv, [&](const ColumnHit& hit, bool covered) {
+        const glm::dvec3 p[3] = {positions_[tri[0]], positions_[tri[1]], positions_[tri[2]]};
+        const int bits = precision_ == CpuPrecision::kExact ? kExactSubpixelBits : kGlSubpixelBits;
+        RasterizeColumns(axis, p, bits, nu, nv, [&](const ColumnHit& hit, bool covered) {
           if (tie_sink_ && hit.on_edge) {
             for (uint32_t k = 0; k < n; ++k) {
               const glm::uvec3 c = FromFrame(axis, hit.i, hit.j, k);

@@ -16,11 +16,18 @@ struct NearTies {
   uint64_t depth = 0;     // crossings within tolerance of a voxel center
 };
 
+enum class CpuPrecision {
+  kExact,          // double positions, 1/65536-voxel coverage snapping (the fallback backend)
+  kGlCompatible,   // float positions, 1/256-voxel snapping: what the GL backend computes
+};
+
 class CpuSliceBackend final : public SliceBackend {
  public:
-  explicit CpuSliceBackend(unsigned threads = 0);
+  explicit CpuSliceBackend(unsigned threads = 0, CpuPrecision precision = CpuPrecision::kExact);
 
-  std::string Name() const override { return "cpu"; }
+  std::string Name() const override {
+    return precision_ == CpuPrecision::kExact ? "cpu" : "cpu (gl-compatible)";
+  }
   Status Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) override;
   Status RenderPass(int axis, uint32_t pass, BitVolume* parity, BitVolume* odd_columns,
                     uint32_t* draws, const CancelToken& cancel) override;
@@ -32,10 +39,11 @@ class CpuSliceBackend final : public SliceBackend {
 
  private:
   unsigned threads_;
+  CpuPrecision precision_;
   const PreparedMesh* mesh_ = nullptr;
   const PassPlan* plan_ = nullptr;
   Grid grid_;
-  std::vector<glm::vec3> positions_;  // snapped grid units
+  std::vector<glm::dvec3> positions_;  // grid units (float-rounded in kGlCompatible)
   BitVolume diff_;                    // per-pass toggles before the prefix XOR
   BitVolume* tie_sink_ = nullptr;
 };

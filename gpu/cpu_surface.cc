@@ -18,7 +18,7 @@ void SetVoxelAtomic(BitVolume* v, int x, int y, int z) {
 
 }  // namespace
 
-void SurfaceVoxelsCpu(const std::vector<glm::vec3>& positions,
+void SurfaceVoxelsCpu(const std::vector<glm::dvec3>& positions,
                       const std::vector<glm::uvec3>& triangles, unsigned threads,
                       BitVolume* surface, BitVolume* ties) {
   const glm::uvec3 dims = surface->dims();
@@ -26,8 +26,7 @@ void SurfaceVoxelsCpu(const std::vector<glm::vec3>& positions,
   ParallelFor(triangles.size(), threads, [&](size_t b, size_t e) {
     for (size_t t = b; t < e; ++t) {
       const glm::uvec3 tri = triangles[t];
-      const glm::dvec3 p[3] = {glm::dvec3(positions[tri[0]]), glm::dvec3(positions[tri[1]]),
-                               glm::dvec3(positions[tri[2]])};
+      const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
       glm::ivec3 lo, hi;
       bool outside = false;
       for (int a = 0; a < 3; ++a) {

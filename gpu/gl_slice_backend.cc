@@ -1,6 +1,7 @@
 #include "gpu/gl_slice_backend.h"
 
 #include <bit>
+#include <glm/vec4.hpp>
 #include <cmath>
 #include <chrono>
 
@@ -52,6 +53,7 @@ Status GlSliceBackend::Init() {
   groups_ = MakeBuffer();
   indices_ = MakeBuffer();
   ranges_ = MakeBuffer();
+  planes_ = MakeBuffer();
   framebuffer_ = MakeFramebuffer();
   glVertexArrayVertexBuffer(vao_.get(), 0, positions_.get(), 0, sizeof(glm::vec3));
   glVertexArrayAttribFormat(vao_.get(), 0, 3, GL_FLOAT, GL_FALSE, 0);
@@ -97,10 +99,10 @@ Status GlSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const P
   mesh_ = &mesh;
   plan_ = &plan;
   grid_ = grid;
-  snapped_ = SnappedGridPositions(mesh, grid);
+  positions_grid_ = GridPositions(mesh, grid);
 
   // A vertex belongs to exactly one group (groups are unions of connected components).
-  std::vector<uint32_t> vertex_group(snapped_.size(), 0);
+  std::vector<uint32_t> vertex_group(positions_grid_.size(), 0);
   for (uint32_t g = 0; g < mesh.groups.size(); ++g)
     for (uint32_t t = 0; t < mesh.groups[g].triangle_count; ++t)
       for (int c = 0; c < 3; ++c) vertex_group[mesh.triangles[mesh.groups[g].first_triangle + t][c]] = g;
@@ -116,7 +118,7 @@ Status GlSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const P
       float max_depth = -INFINITY;
       for (uint32_t t = 0; t < mesh.groups[g].triangle_count; ++t)
         for (int c = 0; c < 3; ++c)
-          max_depth = std::max(max_depth, snapped_[mesh.triangles[mesh.groups[g].first_triangle + t][c]][axis]);
+          max_depth = std::max(max_depth, positions_grid_[mesh.triangles[mesh.groups[g].first_triangle + t][c]][axis]);
       // The margin covers GL's float interpolation of the depth.
       const bool last_voxel_sees_all = double(max_depth) < double(n) - 0.5 - 1e-3;
       ranges[g * 3 + axis] = GroupRange{0, n, last_voxel_sees_all ? kNoSentinel : n, 0};
@@ -125,9 +127,28 @@ Status GlSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const P
   for (size_t i = 0; i < ranges.size(); ++i)
     odd_slice_[i] = ranges[i].sentinel == kNoSentinel ? ranges[i].hi - 1 : ranges[i].sentinel;
 
-  // Triangles reordered pass by pass so that each pass is one contiguous draw.
+  // Triangles reordered pass by pass so that each pass is one contiguous draw, with their
+  // unsnapped planes in the same order (the fragment shader's exact depths).
   std::vector<uint32_t> indices;
   indices.reserve(mesh.triangles.size() * 3);
+  std::vector<glm::vec4> planes;
+  planes.reserve(mesh.triangles.size() * 4);
+  auto add_planes = [&](const glm::uvec3& tri) {
+    const glm::vec3 p[3] = {positions_grid_[tri.x], positions_grid_[tri.y], positions_grid_[tri.z]};
+    planes.emplace_back(p[0], 0.0f);
+    for (int axis = 0; axis < 3; ++axis) {
+      const auto f = AxisFrame(axis);
+      const glm::dvec3 q0(p[0][f[0]], p[0][f[1]], p[0][f[2]]);
+      const glm::dvec3 e1 = glm::dvec3(p[1][f[0]], p[1][f[1]], p[1][f[2]]) - q0;
+      const glm::dvec3 e2 = glm::dvec3(p[2][f[0]], p[2][f[1]], p[2][f[2]]) - q0;
+      const double nu = e1.y * e2.z - e1.z * e2.y, nv = e1.z * e2.x - e1.x * e2.z;
+      const double nw = e1.x * e2.y - e1.y * e2.x;
+      const float w_min = std::min({p[0][f[2]], p[1][f[2]], p[2][f[2]]});
+      const float w_max = std::max({p[0][f[2]], p[1][f[2]], p[2][f[2]]});
+      planes.push_back(nw != 0.0 ? glm::vec4(float(-nu / nw), float(-nv / nw), w_min, w_max)
+                                 : glm::vec4(0.0f, 0.0f, 1.0f, 0.0f));
+    }
+  };
   pass_indices_.clear();
   for (const Pass& pass : plan.passes) {
     const uint32_t first = uint32_t(indices.size());
@@ -135,6 +156,7 @@ Status GlSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const P
       for (uint32_t t = 0; t < mesh.groups[g].triangle_count; ++t) {
         const glm::uvec3 tri = mesh.triangles[mesh.groups[g].first_triangle + t];
         indices.insert(indices.end(), {tri.x, tri.y, tri.z});
+        add_planes(tri);
       }
     pass_indices_.emplace_back(first, uint32_t(indices.size()) - first);
   }
@@ -142,10 +164,11 @@ Status GlSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const P
     glNamedBufferData(buffer.get(), GLsizeiptr(std::max<size_t>(bytes, 16)), bytes ? data : nullptr,
                       GL_STATIC_DRAW);
   };
-  upload(positions_, snapped_.size() * sizeof(glm::vec3), snapped_.data());
+  upload(positions_, positions_grid_.size() * sizeof(glm::vec3), positions_grid_.data());
   upload(groups_, vertex_group.size() * sizeof(uint32_t), vertex_group.data());
   upload(indices_, indices.size() * sizeof(uint32_t), indices.data());
   upload(ranges_, ranges.size() * sizeof(GroupRange), ranges.data());
+  upload(planes_, planes.size() * sizeof(glm::vec4), planes.data());
   readback_ms_ = 0.0;
   return CheckGlError("uploading the mesh");
 }
@@ -166,6 +189,7 @@ Status GlSliceBackend::RenderPass(int axis, uint32_t pass_index, BitVolume* pari
 
   glBindVertexArray(vao_.get());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, ranges_.get());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, planes_.get());
   glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_.get());
   for (uint32_t v0 = 0; v0 < nv; v0 += kMaxTileSize)
     for (uint32_t u0 = 0; u0 < nu; u0 += kMaxTileSize) {
@@ -180,6 +204,7 @@ Status GlSliceBackend::RenderPass(int axis, uint32_t pass_index, BitVolume* pari
         glUniform4f(glGetUniformLocation(program, "tile"), float(u0), float(v0), float(w), float(h));
         glUniform1i(glGetUniformLocation(program, "axis"), axis);
         glUniform1i(glGetUniformLocation(program, "base"), GLint(base));
+        glUniform1ui(glGetUniformLocation(program, "first_triangle"), GLuint(first_index / 3));
         // Only the attachments this range uses are drawn to (logic op work is per attachment).
         static constexpr GLenum kBuffers[kAttachments] = {
             GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3,

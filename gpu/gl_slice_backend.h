@@ -46,7 +46,7 @@ class GlSliceBackend final : public SliceBackend {
   GlProgram surface_program_;
   GlBuffer surface_bits_;
   GlVertexArray vao_;
-  GlBuffer positions_, groups_, indices_, ranges_;
+  GlBuffer positions_, groups_, indices_, ranges_, planes_;
   GlFramebuffer framebuffer_;
   GlTexture targets_[kAttachments];
   uint32_t target_width_ = 0, target_height_ = 0;
@@ -55,7 +55,7 @@ class GlSliceBackend final : public SliceBackend {
   const PreparedMesh* mesh_ = nullptr;
   const PassPlan* plan_ = nullptr;
   Grid grid_;
-  std::vector<glm::vec3> snapped_;
+  std::vector<glm::vec3> positions_grid_;  // grid units, as uploaded
   std::vector<std::pair<uint32_t, uint32_t>> pass_indices_;  // first index, count per pass
   std::vector<uint32_t> odd_slice_;  // per group * 3 + axis: slice holding the crossing parity
   std::vector<uint32_t> staging_;

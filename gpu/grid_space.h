@@ -1,12 +1,14 @@
-// The job's geometry in grid units, snapped: the one representation both backends draw.
+// The job's geometry in grid units (voxel (i,j,k) spans [i,i+1) x ...), as both backends draw it.
 //
-// Positions are (p - origin) / voxel_size rounded to 1/256 voxel, the subpixel grid of GL
-// rasterizers (GL_SUBPIXEL_BITS = 8 on Mesa and NVIDIA). Pre-snapping makes the GPU's own
-// snapping a no-op, so coverage is decided by exact integer edge tests on both backends; welded
-// vertices snap identically, so watertightness survives.
+// GL rasterizers snap projected vertices to 1/256 pixel (GL_SUBPIXEL_BITS = 8 on Mesa and
+// NVIDIA). The GL vertex shader snaps the two in-plane coordinates itself, exactly (float
+// arithmetic on a power-of-two scale), so the rasterizer's own snapping is a no-op and coverage
+// is decided by exact integer edge tests; the CPU reference does the same to agree voxel for
+// voxel. Depth is not snapped. The CPU's exact mode uses 1/65536 instead.
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -17,8 +19,13 @@
 
 namespace voxel::gpu {
 
-inline constexpr int kSubpixelBits = 8;
-inline constexpr double kSubpixelScale = 1 << kSubpixelBits;
+inline constexpr int kGlSubpixelBits = 8;
+inline constexpr int kExactSubpixelBits = 16;  // 4096 * 2^16 keeps edge products in int64
+
+// Round half up, the same in C++ (double) and GLSL (float, exact for |x| < 2^23).
+inline int64_t SnapToSubpixel(double x, int bits) {
+  return int64_t(std::floor(std::ldexp(x, bits) + 0.5));
+}
 
 // Along axis a the projection plane is (u, v) and the depth is w: a cyclic permutation, so
 // X -> (y, z, x), Y -> (z, x, y), Z -> (x, y, z).
@@ -26,6 +33,7 @@ inline std::array<int, 3> AxisFrame(int axis) {
   return {(axis + 1) % 3, (axis + 2) % 3, axis};
 }
 
-std::vector<glm::vec3> SnappedGridPositions(const PreparedMesh& mesh, const Grid& grid);
+std::vector<glm::vec3> GridPositions(const PreparedMesh& mesh, const Grid& grid);
+std::vector<glm::dvec3> GridPositionsExact(const PreparedMesh& mesh, const Grid& grid);
 
 }  // namespace voxel::gpu

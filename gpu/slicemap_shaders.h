@@ -6,15 +6,17 @@
 namespace voxel::gpu {
 
 inline constexpr const char* kSlicemapVertexShader = R"(#version 450 core
-layout(location = 0) in vec3 position;   // snapped grid units
+layout(location = 0) in vec3 position;   // grid units
 layout(location = 1) in uint group;
 uniform ivec3 frame;                     // components that are u, v, w
 uniform vec4 tile;                       // u0, v0, width, height in columns
 flat out uint v_group;
 out float v_depth;
 void main() {
-  float u = position[frame.x] - tile.x;
-  float v = position[frame.y] - tile.y;
+  // Snapped to the rasterizer's 1/256 subpixel grid here, exactly (power-of-two scaling), so
+  // that coverage is an exact integer test the CPU reference can repeat (grid_space.h).
+  float u = floor(position[frame.x] * 256.0 + 0.5) / 256.0 - tile.x;
+  float v = floor(position[frame.y] * 256.0 + 0.5) / 256.0 - tile.y;
   gl_Position = vec4(u * (2.0 / tile.z) - 1.0, v * (2.0 / tile.w) - 1.0, 0.0, 1.0);
   v_depth = position[frame.z];
   v_group = group;
@@ -28,8 +30,15 @@ flat in uint v_group;
 in float v_depth;
 // [group * 3 + axis]: clip range [x, y) of the toggles, z = sentinel slice (or ~0u), w unused.
 layout(std430, binding = 0) readonly buffer Ranges { uvec4 ranges[]; };
+// Per triangle (in draw order): [4 t] = first vertex (u, v, w frame of each axis permuted on
+// use), [4 t + 1 + axis] = (dw/du, dw/dv, w_min, w_max) of its unsnapped plane; w_min > w_max
+// marks a plane seen edge-on, where the interpolated depth is used instead.
+layout(std430, binding = 1) readonly buffer Planes { vec4 planes[]; };
 uniform int axis;
 uniform int base;                        // first slice of this bit range
+uniform ivec3 frame;
+uniform vec4 tile;
+uniform uint first_triangle;
 layout(location = 0) out uvec4 o[ATTACHMENTS];
 
 uint mask32(int lo, int hi) {
@@ -48,8 +57,19 @@ uvec4 bits(int lo, int hi, int attachment) {
 
 void main() {
   uvec4 range = ranges[v_group * 3u + uint(axis)];
+  // The crossing on the unsnapped plane at the exact column center: snapping then only
+  // decides which triangle covers a column, never the depth (see column_raster_impl.h).
+  uint t = first_triangle + uint(gl_PrimitiveID);
+  vec4 p0 = planes[4u * t];
+  vec4 plane = planes[4u * t + 1u + uint(axis)];
+  float depth = v_depth;
+  if (plane.z <= plane.w) {
+    vec2 column = gl_FragCoord.xy + tile.xy;
+    depth = clamp(p0[frame.z] + plane.x * (column.x - p0[frame.x]) + plane.y * (column.y - p0[frame.y]),
+                  plane.z, plane.w);
+  }
   // Voxel k toggles when its center k + 0.5 lies at or beyond the crossing.
-  float first = clamp(ceil(v_depth - 0.5), float(range.x), float(range.y));
+  float first = clamp(ceil(depth - 0.5), float(range.x), float(range.y));
   int lo = int(first) - base;
   int hi = int(range.y) - base;
   // Open groups also toggle the sentinel slice one past the grid on every crossing, so its

@@ -22,8 +22,9 @@ inline Grid FitOrDie(const Mesh& mesh, uint32_t resolution, uint32_t padding = 1
 }
 
 inline BitVolume RunCpu(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options,
-                        BitVolume* ties = nullptr, VoxelizeStats* stats = nullptr) {
-  auto backend = std::make_unique<CpuSliceBackend>(2);
+                        BitVolume* ties = nullptr, VoxelizeStats* stats = nullptr,
+                        CpuPrecision precision = CpuPrecision::kExact) {
+  auto backend = std::make_unique<CpuSliceBackend>(2, precision);
   backend->set_tie_sink(ties);
   Voxelizer voxelizer(std::move(backend));
   StatusOr<VoxelizeResult> result = voxelizer.Voxelize(mesh, grid, options, CancelToken());

@@ -46,7 +46,7 @@ class GlVsCpuTest : public ::testing::Test {
       options.method = method;
       options.mode = c.mode;
       BitVolume ties(grid.dims);
-      const BitVolume cpu = RunCpu(mesh, grid, options, &ties);
+      const BitVolume cpu = RunCpu(mesh, grid, options, &ties, nullptr, CpuPrecision::kGlCompatible);
       const BitVolume gl = RunGl(mesh, grid, options);
       const Difference d = Compare(cpu, gl, ties);
       EXPECT_EQ(d.outside_ties, 0u) << name << " method " << int(method) << " mode " << int(c.mode);
