@@ -16,7 +16,8 @@ namespace voxel::gpu {
 inline bool EdgeOwnsTies(int64_t dx, int64_t dy) { return dy < 0 || (dy == 0 && dx > 0); }
 
 template <typename Vec, typename Fn>
-void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn) {
+void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, int facing, uint32_t nu,
+                      uint32_t nv, Fn&& fn) {
   const auto frame = AxisFrame(axis);
   const double scale = std::ldexp(1.0, subpixel_bits);
   int64_t U[3], V[3];
@@ -38,6 +39,7 @@ void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, 
   const double w_min = std::min({W[0], W[1], W[2]}), w_max = std::max({W[0], W[1], W[2]});
   int64_t area = (U[1] - U[0]) * (V[2] - V[0]) - (V[1] - V[0]) * (U[2] - U[0]);
   if (area == 0) return;  // edge-on: no column crosses it
+  if ((facing > 0 && area < 0) || (facing < 0 && area > 0)) return;
   if (area < 0) {
     std::swap(U[1], U[2]);
     std::swap(V[1], V[2]);

@@ -98,7 +98,7 @@ Status CpuSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const 
   return Status::Ok();
 }
 
-Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, BitVolume* parity,
+Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, Facing facing, BitVolume* parity,
                                    BitVolume* odd_columns, uint32_t* draws,
                                    const CancelToken& cancel) {
   RETURN_IF_ERROR(cancel.Check());
@@ -117,7 +117,8 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, BitVolume* par
         const glm::uvec3 tri = mesh_->triangles[t];
         const glm::dvec3 p[3] = {positions_[tri[0]], positions_[tri[1]], positions_[tri[2]]};
         const int bits = precision_ == CpuPrecision::kExact ? kExactSubpixelBits : kGlSubpixelBits;
-        RasterizeColumns(axis, p, bits, nu, nv, [&](const ColumnHit& hit, bool covered) {
+        const int facing_sign = facing == Facing::kAll ? 0 : (facing == Facing::kFront ? 1 : -1);
+        RasterizeColumns(axis, p, bits, facing_sign, nu, nv, [&](const ColumnHit& hit, bool covered) {
           if (tie_sink_ && hit.on_edge) {
             for (uint32_t k = 0; k < n; ++k) {
               const glm::uvec3 c = FromFrame(axis, hit.i, hit.j, k);

@@ -173,7 +173,7 @@ Status GlSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const P
   return CheckGlError("uploading the mesh");
 }
 
-Status GlSliceBackend::RenderPass(int axis, uint32_t pass_index, BitVolume* parity,
+Status GlSliceBackend::RenderPass(int axis, uint32_t pass_index, Facing facing, BitVolume* parity,
                                   BitVolume* odd_columns, uint32_t* draws,
                                   const CancelToken& cancel) {
   const Pass& pass = plan_->passes[pass_index];
@@ -187,6 +187,13 @@ Status GlSliceBackend::RenderPass(int axis, uint32_t pass_index, BitVolume* pari
   const auto [first_index, index_count] = pass_indices_[pass_index];
   if (index_count == 0) return Status::Ok();
 
+  // Window space is (u, v) with y up, so GL's counter-clockwise front faces are our kFront.
+  if (facing == Facing::kAll) {
+    glDisable(GL_CULL_FACE);
+  } else {
+    glEnable(GL_CULL_FACE);
+    glCullFace(facing == Facing::kFront ? GL_BACK : GL_FRONT);
+  }
   glBindVertexArray(vao_.get());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, ranges_.get());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, planes_.get());

@@ -28,8 +28,8 @@ class GlSliceBackend final : public SliceBackend {
 
   std::string Name() const override { return "gl: " + context_->renderer(); }
   Status Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) override;
-  Status RenderPass(int axis, uint32_t pass, BitVolume* parity, BitVolume* odd_columns,
-                    uint32_t* draws, const CancelToken& cancel) override;
+  Status RenderPass(int axis, uint32_t pass, Facing facing, BitVolume* parity,
+                    BitVolume* odd_columns, uint32_t* draws, const CancelToken& cancel) override;
   Status RenderSurface(BitVolume* surface, const CancelToken& cancel) override;
   double TakeReadbackMs() override;
 

@@ -24,6 +24,11 @@ namespace voxel::gpu {
 
 class CancelToken;
 
+// Which triangles a pass draws, by the sign of their normal along the scan axis. Front ones
+// (normal along +axis, counter-clockwise in the projection) are where a ray travelling +axis
+// leaves the surface, back ones where it enters; leak-aware voting draws open passes split so.
+enum class Facing { kAll, kFront, kBack };
+
 // One bit per column of axis `axis`, stored as a BitVolume of dims {rows, bits, 1} laid out so
 // that the engine can merge it with (x, z) rows of y bits: X -> rows z, bits y; Y -> rows x,
 // bits z; Z -> rows x, bits y.
@@ -40,8 +45,8 @@ class SliceBackend {
   // ORs the parity of plan.passes[pass] along `axis` into *parity (dims = grid dims). For open
   // passes also ORs each column's total crossing parity into *odd_columns (MakeColumnMask
   // layout); odd_columns may be null for closed passes. Adds the draws it made to *draws.
-  virtual Status RenderPass(int axis, uint32_t pass, BitVolume* parity, BitVolume* odd_columns,
-                            uint32_t* draws, const CancelToken& cancel) = 0;
+  virtual Status RenderPass(int axis, uint32_t pass, Facing facing, BitVolume* parity,
+                            BitVolume* odd_columns, uint32_t* draws, const CancelToken& cancel) = 0;
   // ORs every voxel whose box a triangle touches (exact triangle/box overlap) into *surface.
   virtual Status RenderSurface(BitVolume* surface, const CancelToken& cancel) = 0;
   // Time of the last calls split into drawing and reading back (GL); CPU reports all as draw.

@@ -1,61 +1,126 @@
 #include "gpu/vote.h"
 
+#include <algorithm>
 #include <vector>
 
 namespace voxel::gpu {
 namespace {
 
-const BitVolume& RawOf(const AxisVotes& a) { return a.raw.word_count() ? a.raw : a.solid; }
+uint64_t Majority(uint64_t a, uint64_t b, uint64_t c) { return (a & b) | (a & c) | (b & c); }
 
-// Leak bits over y for row (x, z) of axis `axis`, expanded into `out` (row_words words).
-void LeakRow(const AxisVotes& a, int axis, uint32_t x, uint32_t z, size_t row_words,
-             uint64_t last_mask, uint64_t* out) {
-  if (!a.leak.word_count()) {
+// Bits over y of row (x, z) of a column mask of `axis` (MakeColumnMask layout).
+void ExpandColumnRow(const BitVolume& mask, int axis, uint32_t x, uint32_t z, size_t row_words,
+                     uint64_t last_mask, uint64_t* out) {
+  if (!mask.word_count()) {
     std::fill(out, out + row_words, 0);
     return;
   }
   if (axis == 1) {
-    const bool bit = (a.leak.Row(x, 0)[z >> 6] >> (z & 63)) & 1u;
+    const bool bit = (mask.Row(x, 0)[z >> 6] >> (z & 63)) & 1u;
     std::fill(out, out + row_words, bit ? ~uint64_t(0) : 0);
     out[row_words - 1] &= last_mask;
     return;
   }
-  const uint64_t* src = a.leak.Row(axis == 0 ? z : x, 0);
+  const uint64_t* src = mask.Row(axis == 0 ? z : x, 0);
   std::copy(src, src + row_words, out);
 }
 
 }  // namespace
 
+void AccumulateOpenPass(int axis, const BitVolume& exits, const BitVolume& entries,
+                        const BitVolume& odd_exits, const BitVolume& odd_entries, AxisVotes* votes) {
+  const glm::uvec3 d = exits.dims();
+  const size_t rw = exits.row_words();
+  const uint64_t last_mask = exits.LastWordMask();
+  BitVolume odd = odd_exits;
+  for (size_t i = 0; i < odd.word_count(); ++i) odd.data()[i] ^= odd_entries.data()[i];
+  const bool leaks = odd.Count() > 0;
+  if (leaks && !votes->leak.word_count()) {
+    votes->leak = BitVolume(odd.dims());
+    votes->full = BitVolume(d);
+    votes->half = BitVolume(d);
+  }
+  if (leaks) votes->leak.OrWith(odd);
+  std::vector<uint64_t> leak_row(rw), te_row(rw), tn_row(rw);
+  for (uint32_t x = 0; x < d.x; ++x)
+    for (uint32_t z = 0; z < d.z; ++z) {
+      const uint64_t* e = exits.Row(x, z);
+      const uint64_t* n = entries.Row(x, z);
+      uint64_t* solid = votes->solid.Row(x, z);
+      if (!leaks) {
+        for (size_t w = 0; w < rw; ++w) solid[w] |= e[w] ^ n[w];
+        continue;
+      }
+      ExpandColumnRow(odd, axis, x, z, rw, last_mask, leak_row.data());
+      ExpandColumnRow(odd_exits, axis, x, z, rw, last_mask, te_row.data());
+      ExpandColumnRow(odd_entries, axis, x, z, rw, last_mask, tn_row.data());
+      uint64_t* full = votes->full.Row(x, z);
+      uint64_t* half = votes->half.Row(x, z);
+      for (size_t w = 0; w < rw; ++w) {
+        const uint64_t leak = leak_row[w];
+        solid[w] |= (e[w] ^ n[w]) & ~leak;
+        // Before the voxel: +1 if an entry, -1 if an exit; after it: +1 if an exit, -1 if an entry.
+        const uint64_t e_after = te_row[w] ^ e[w], n_after = tn_row[w] ^ n[w];
+        const uint64_t before_plus = n[w] & ~e[w], before_zero = ~(n[w] ^ e[w]);
+        const uint64_t after_plus = e_after & ~n_after, after_zero = ~(e_after ^ n_after);
+        full[w] |= before_plus & after_plus & leak;
+        half[w] |= ((before_plus & after_zero) | (before_zero & after_plus)) & leak;
+      }
+      full[rw - 1] &= last_mask;
+      half[rw - 1] &= last_mask;
+    }
+}
+
 void VotePlain(const std::array<AxisVotes, 3>& axes, BitVolume* out) {
-  const uint64_t* a = RawOf(axes[0]).data();
-  const uint64_t* b = RawOf(axes[1]).data();
-  const uint64_t* c = RawOf(axes[2]).data();
+  const uint64_t* a = axes[0].solid.data();
+  const uint64_t* b = axes[1].solid.data();
+  const uint64_t* c = axes[2].solid.data();
   uint64_t* o = out->data();
-  for (size_t i = 0; i < out->word_count(); ++i) o[i] = (a[i] & b[i]) | (a[i] & c[i]) | (b[i] & c[i]);
+  for (size_t i = 0; i < out->word_count(); ++i) o[i] = Majority(a[i], b[i], c[i]);
 }
 
 void VoteLeakAware(const std::array<AxisVotes, 3>& axes, BitVolume* out) {
+  const bool any_leak = axes[0].leak.word_count() || axes[1].leak.word_count() || axes[2].leak.word_count();
+  if (!any_leak) {
+    VotePlain(axes, out);
+    return;
+  }
   const glm::uvec3 d = out->dims();
   const size_t rw = out->row_words();
   const uint64_t last_mask = out->LastWordMask();
   std::vector<uint64_t> leak[3];
   for (auto& l : leak) l.resize(rw);
+  const std::vector<uint64_t> zeros(rw, 0);
   for (uint32_t x = 0; x < d.x; ++x)
     for (uint32_t z = 0; z < d.z; ++z) {
-      for (int axis = 0; axis < 3; ++axis)
-        LeakRow(axes[axis], axis, x, z, rw, last_mask, leak[axis].data());
-      const uint64_t* s[3] = {axes[0].solid.Row(x, z), axes[1].solid.Row(x, z), axes[2].solid.Row(x, z)};
-      const uint64_t* r[3] = {RawOf(axes[0]).Row(x, z), RawOf(axes[1]).Row(x, z), RawOf(axes[2]).Row(x, z)};
+      const uint64_t* s[3];
+      const uint64_t* full[3];
+      const uint64_t* half[3];
+      for (int axis = 0; axis < 3; ++axis) {
+        ExpandColumnRow(axes[axis].leak, axis, x, z, rw, last_mask, leak[axis].data());
+        s[axis] = axes[axis].solid.Row(x, z);
+        const bool has = axes[axis].full.word_count() != 0;
+        full[axis] = has ? axes[axis].full.Row(x, z) : zeros.data();
+        half[axis] = has ? axes[axis].half.Row(x, z) : zeros.data();
+      }
       uint64_t* o = out->Row(x, z);
       for (size_t w = 0; w < rw; ++w) {
-        const uint64_t a = s[0][w], b = s[1][w], c = s[2][w];
-        const uint64_t ka = a | ~leak[0][w], kb = b | ~leak[1][w], kc = c | ~leak[2][w];
-        const uint64_t two = (a & b) | (a & c) | (b & c);
-        const uint64_t any = a | b | c;
-        const uint64_t all_known = ka & kb & kc;
-        const uint64_t none_known = ~(ka | kb | kc);
-        const uint64_t plain = (r[0][w] & r[1][w]) | (r[0][w] & r[2][w]) | (r[1][w] & r[2][w]);
-        o[w] = (two | (any & ~all_known) | (none_known & plain));
+        uint64_t known[3], f[3], h[3];
+        for (int a = 0; a < 3; ++a) {
+          known[a] = s[a][w] | ~leak[a][w];
+          f[a] = s[a][w] | (~known[a] & full[a][w]);       // counts 1
+          h[a] = ~known[a] & ~full[a][w] & half[a][w];      // counts 1/2
+        }
+        const uint64_t two_known = Majority(known[0], known[1], known[2]);
+        const uint64_t all_known = known[0] & known[1] & known[2];
+        const uint64_t two_solid = Majority(s[0][w], s[1][w], s[2][w]);
+        const uint64_t any_solid = s[0][w] | s[1][w] | s[2][w];
+        const uint64_t by_known = two_solid | (any_solid & ~all_known);
+        // Mean of the three values >= 1/2: two ones, a one and a half, or three halves.
+        const uint64_t by_estimate = Majority(f[0], f[1], f[2]) |
+                                     ((f[0] | f[1] | f[2]) & (h[0] | h[1] | h[2])) |
+                                     (h[0] & h[1] & h[2]);
+        o[w] = (two_known & by_known) | (~two_known & by_estimate);
       }
       o[rw - 1] &= last_mask;
     }

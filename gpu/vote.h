@@ -7,20 +7,35 @@
 
 namespace voxel::gpu {
 
-// Per axis: `solid` = OR of the parity of every group that did not leak in that column;
-// `raw` = OR over all groups (the paper's value); `leak` = the columns where some group's
-// crossing count was odd, in MakeColumnMask layout (empty volume when nothing leaked).
+// One axis's evidence, accumulated pass by pass.
+//  solid: OR of the parity of every group that did not leak in that column (for the plain vote:
+//         of every group);
+//  leak:  the columns where some open group crosses its surface an odd number of times
+//         (MakeColumnMask layout); full, half: in those columns, the leaking groups' signed
+//         estimate of the winding number (below). All three stay empty (dims 0) until a leak.
 struct AxisVotes {
   BitVolume solid;
-  BitVolume raw;   // empty (dims 0) when equal to solid, i.e. nothing leaked
-  BitVolume leak;  // empty when nothing leaked
+  BitVolume leak;
+  BitVolume full;  // estimate >= 1
+  BitVolume half;  // estimate == 1/2
 };
 
-// Plain: solid where at least 2 of the 3 `raw` (or `solid`) axes say so.
-// Leak-aware: an axis is unknown at a voxel when it is not solid there and its column leaked;
-// solid when at least half the known axes say so (2 of 3, 1 of 2, 1 of 1); where no axis is
-// known, the plain vote decides.
+// Adds an open group's pass drawn in two halves: `exits` = parity of its front-facing
+// crossings (normal along +axis), `entries` = of its back-facing ones, with their per-column
+// totals. Where the total is even the parity goes to `solid`; where it is odd the column is a
+// leak and the group estimates its winding number from the two ends of the column as
+// w = ((entries - exits before the voxel) + (exits - entries after it)) / 2, taking each
+// parity as a count (exact for the one or two crossings typical of a hole).
+void AccumulateOpenPass(int axis, const BitVolume& exits, const BitVolume& entries,
+                        const BitVolume& odd_exits, const BitVolume& odd_entries, AxisVotes* votes);
+
+// Plain: solid where at least 2 of the 3 axes' `solid` say so.
 void VotePlain(const std::array<AxisVotes, 3>& axes, BitVolume* out);
+
+// Leak-aware: an axis is unknown at a voxel when it is not solid there and its column leaked.
+// With 2 or 3 axes known, solid when at least half of them say so (2 of 3, 1 of 2). With at most
+// one known, the axes' winding estimates decide (known solid 1, known empty 0, unknown: its
+// estimate clamped to [0, 1]): solid when their mean is at least 1/2.
 void VoteLeakAware(const std::array<AxisVotes, 3>& axes, BitVolume* out);
 
 }  // namespace voxel::gpu

@@ -19,33 +19,6 @@ Grouping GroupingFor(const VoxelizeOptions& options) {
   return options.method == Method::kTraditional ? Grouping::kSingle : options.grouping;
 }
 
-// ORs an open pass into the axis: leaked columns only into `raw`.
-void MergeOpenPass(int axis, const BitVolume& pass, const BitVolume& odd, AxisVotes* votes) {
-  if (odd.Count() == 0) {
-    votes->solid.OrWith(pass);
-    if (votes->raw.word_count()) votes->raw.OrWith(pass);
-    return;
-  }
-  if (!votes->raw.word_count()) votes->raw = votes->solid;
-  if (!votes->leak.word_count()) votes->leak = BitVolume(odd.dims());
-  votes->raw.OrWith(pass);
-  votes->leak.OrWith(odd);
-  const glm::uvec3 d = pass.dims();
-  const size_t rw = pass.row_words();
-  for (uint32_t x = 0; x < d.x; ++x)
-    for (uint32_t z = 0; z < d.z; ++z) {
-      const uint64_t* src = pass.Row(x, z);
-      uint64_t* dst = votes->solid.Row(x, z);
-      if (axis == 1) {
-        if (!((odd.Row(x, 0)[z >> 6] >> (z & 63)) & 1u))
-          for (size_t w = 0; w < rw; ++w) dst[w] |= src[w];
-        continue;
-      }
-      const uint64_t* leak = odd.Row(axis == 0 ? z : x, 0);
-      for (size_t w = 0; w < rw; ++w) dst[w] |= src[w] & ~leak[w];
-    }
-}
-
 }  // namespace
 
 Status CancelToken::Check() const {
@@ -102,26 +75,30 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
       case Method::kAxisZ: axes = {2}; break;
       default: axes = {0, 1, 2};
     }
+    // The plain vote and single axes take every group's parity as it is; the leak-aware vote
+    // needs open groups drawn as exits and entries separately to see leaks and their sign.
+    const bool leak_aware = axes.size() == 3 && options.vote == Vote::kLeakAware;
     std::array<AxisVotes, 3> votes;
-    BitVolume scratch;
+    BitVolume exits, entries;
     const Clock::time_point draw_start = Clock::now();
     for (int axis : axes) {
       votes[axis].solid = BitVolume(grid.dims);
-      // Closed passes first, straight into `solid`; open ones may then need `raw` as well.
-      for (int open = 0; open < 2; ++open)
-        for (uint32_t p = 0; p < plan.passes.size(); ++p) {
-          if (plan.passes[p].open != bool(open)) continue;
-          if (!open) {
-            RETURN_IF_ERROR(backend_->RenderPass(axis, p, &votes[axis].solid, nullptr,
-                                                 &stats.passes[axis], cancel));
-            continue;
-          }
-          if (scratch.dims() != grid.dims) scratch = BitVolume(grid.dims);
-          scratch.Clear();
-          BitVolume odd = MakeColumnMask(axis, grid);
-          RETURN_IF_ERROR(backend_->RenderPass(axis, p, &scratch, &odd, &stats.passes[axis], cancel));
-          MergeOpenPass(axis, scratch, odd, &votes[axis]);
+      for (uint32_t p = 0; p < plan.passes.size(); ++p) {
+        if (!leak_aware || !plan.passes[p].open) {
+          RETURN_IF_ERROR(backend_->RenderPass(axis, p, Facing::kAll, &votes[axis].solid, nullptr,
+                                               &stats.passes[axis], cancel));
+          continue;
         }
+        if (exits.dims() != grid.dims) exits = entries = BitVolume(grid.dims);
+        exits.Clear();
+        entries.Clear();
+        BitVolume odd_exits = MakeColumnMask(axis, grid), odd_entries = MakeColumnMask(axis, grid);
+        RETURN_IF_ERROR(backend_->RenderPass(axis, p, Facing::kFront, &exits, &odd_exits,
+                                             &stats.passes[axis], cancel));
+        RETURN_IF_ERROR(backend_->RenderPass(axis, p, Facing::kBack, &entries, &odd_entries,
+                                             &stats.passes[axis], cancel));
+        AccumulateOpenPass(axis, exits, entries, odd_exits, odd_entries, &votes[axis]);
+      }
     }
     const double readback_ms = backend_->TakeReadbackMs();
     stats.stage_ms["draw"] = MsSince(draw_start) - readback_ms;
@@ -129,9 +106,8 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
 
     const Clock::time_point vote_start = Clock::now();
     if (axes.size() == 1) {
-      const AxisVotes& v = votes[axes[0]];
-      result.volume = v.raw.word_count() ? v.raw : v.solid;
-    } else if (options.vote == Vote::kPlain) {
+      result.volume = std::move(votes[axes[0]].solid);
+    } else if (!leak_aware) {
       VotePlain(votes, &result.volume);
     } else {
       VoteLeakAware(votes, &result.volume);
