@@ -14,17 +14,15 @@ struct ColumnHit {
   double depth;         // crossing position along w, grid units
   double depth_tolerance;  // how far GL's float interpolation may put it
   bool on_edge;         // the center lies exactly on an edge: the fill rule decided
+  bool front;           // counter-clockwise in (u, v) after snapping: normal along +w (GL front)
 };
 
 // `p` are the triangle's grid positions in (x, y, z) (float, as GL gets them, or double for
 // the exact mode); in-plane coordinates are snapped to 2^-subpixel_bits; columns are limited
 // to [0, nu) x [0, nv). Calls fn(const ColumnHit&, bool covered) for every covered column, and
 // with covered == false for columns on an edge the fill rule gave away (ties to account).
-// facing: 0 all triangles, +1 only counter-clockwise ones in (u, v) (normal along +w, GL's
-// front faces), -1 only clockwise ones.
 template <typename Vec, typename Fn>
-void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, int facing, uint32_t nu,
-                      uint32_t nv, Fn&& fn);
+void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn);
 
 }  // namespace voxel::gpu
 

@@ -16,8 +16,7 @@ namespace voxel::gpu {
 inline bool EdgeOwnsTies(int64_t dx, int64_t dy) { return dy < 0 || (dy == 0 && dx > 0); }
 
 template <typename Vec, typename Fn>
-void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, int facing, uint32_t nu,
-                      uint32_t nv, Fn&& fn) {
+void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn) {
   const auto frame = AxisFrame(axis);
   const double scale = std::ldexp(1.0, subpixel_bits);
   int64_t U[3], V[3];
@@ -39,7 +38,7 @@ void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, int facing, u
   const double w_min = std::min({W[0], W[1], W[2]}), w_max = std::max({W[0], W[1], W[2]});
   int64_t area = (U[1] - U[0]) * (V[2] - V[0]) - (V[1] - V[0]) * (U[2] - U[0]);
   if (area == 0) return;  // edge-on: no column crosses it
-  if ((facing > 0 && area < 0) || (facing < 0 && area > 0)) return;
+  const bool front = area > 0;
   if (area < 0) {
     std::swap(U[1], U[2]);
     std::swap(V[1], V[2]);
@@ -88,7 +87,7 @@ void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, int facing, u
         if (E[e] == 0) on_edge = true;
       }
       if (!inside) {
-        if (on_edge) fn(ColumnHit{uint32_t(i), uint32_t(j), 0.0, 0.0, true}, false);
+        if (on_edge) fn(ColumnHit{uint32_t(i), uint32_t(j), 0.0, 0.0, true, front}, false);
         continue;
       }
       // E[e] is twice the area opposite vertex (e + 2) % 3.
@@ -98,7 +97,7 @@ void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, int facing, u
                                   w_min, w_max)
                      : (double(E[1]) * W[0] + double(E[2]) * W[1] + double(E[0]) * W[2]) * inv_area;
       const double tol = slope_tolerance + std::abs(depth) * 0x1p-21;
-      fn(ColumnHit{uint32_t(i), uint32_t(j), depth, tol, on_edge}, true);
+      fn(ColumnHit{uint32_t(i), uint32_t(j), depth, tol, on_edge, front}, true);
     }
   }
 }

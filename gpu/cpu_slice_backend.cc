@@ -98,15 +98,19 @@ Status CpuSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const 
   return Status::Ok();
 }
 
-Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, Facing facing, BitVolume* parity,
-                                   BitVolume* odd_columns, uint32_t* draws,
-                                   const CancelToken& cancel) {
+Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutput& out,
+                                   uint32_t* draws, const CancelToken& cancel) {
   RETURN_IF_ERROR(cancel.Check());
   const Pass& pass = plan_->passes[pass_index];
   const auto frame = AxisFrame(axis);
   const glm::uvec3 dims = grid_.dims;
   const uint32_t nu = dims[frame[0]], nv = dims[frame[1]], n = dims[frame[2]];
+  const bool split = out.entries != nullptr;
   diff_.Clear();
+  if (split) {
+    if (diff_entries_.dims() != dims) diff_entries_ = BitVolume(dims);
+    diff_entries_.Clear();
+  }
   for (uint32_t g : pass.groups) {
     const Group& group = mesh_->groups[g];
     const VoxelBox& box = plan_->boxes[g];
@@ -117,8 +121,7 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, Facing facing,
         const glm::uvec3 tri = mesh_->triangles[t];
         const glm::dvec3 p[3] = {positions_[tri[0]], positions_[tri[1]], positions_[tri[2]]};
         const int bits = precision_ == CpuPrecision::kExact ? kExactSubpixelBits : kGlSubpixelBits;
-        const int facing_sign = facing == Facing::kAll ? 0 : (facing == Facing::kFront ? 1 : -1);
-        RasterizeColumns(axis, p, bits, facing_sign, nu, nv, [&](const ColumnHit& hit, bool covered) {
+        RasterizeColumns(axis, p, bits, nu, nv, [&](const ColumnHit& hit, bool covered) {
           if (tie_sink_ && hit.on_edge) {
             for (uint32_t k = 0; k < n; ++k) {
               const glm::uvec3 c = FromFrame(axis, hit.i, hit.j, k);
@@ -126,6 +129,9 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, Facing facing,
             }
           }
           if (!covered) return;
+          const bool to_entries = split && !hit.front;
+          BitVolume* odd_columns = to_entries ? out.odd_entries : out.odd;
+          BitVolume& diff = to_entries ? diff_entries_ : diff_;
           if (pass.open && odd_columns) {
             const glm::uvec3 c = FromFrame(axis, hit.i, hit.j, 0);
             const uint32_t row = axis == 0 ? c.z : c.x;
@@ -146,10 +152,10 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, Facing facing,
           const uint32_t k0 = first <= lo ? lo : (first >= hi ? hi : uint32_t(first));
           if (k0 >= hi) return;
           const glm::uvec3 c0 = FromFrame(axis, hit.i, hit.j, k0);
-          ToggleBit(diff_.data(), VoxelBit(diff_, c0.x, c0.y, c0.z));
+          ToggleBit(diff.data(), VoxelBit(diff, c0.x, c0.y, c0.z));
           if (hi < n) {
             const glm::uvec3 c1 = FromFrame(axis, hit.i, hit.j, hi);
-            ToggleBit(diff_.data(), VoxelBit(diff_, c1.x, c1.y, c1.z));
+            ToggleBit(diff.data(), VoxelBit(diff, c1.x, c1.y, c1.z));
           }
         });
       }
@@ -157,7 +163,11 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, Facing facing,
   }
   if (draws) ++*draws;  // one "draw" per pass: the CPU needs no bit ranges or tiles
   PrefixXor(axis, &diff_, threads_);
-  parity->OrWith(diff_);
+  out.parity->OrWith(diff_);
+  if (split) {
+    PrefixXor(axis, &diff_entries_, threads_);
+    out.entries->OrWith(diff_entries_);
+  }
   return Status::Ok();
 }
 

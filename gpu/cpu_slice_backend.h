@@ -29,8 +29,8 @@ class CpuSliceBackend final : public SliceBackend {
     return precision_ == CpuPrecision::kExact ? "cpu" : "cpu (gl-compatible)";
   }
   Status Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) override;
-  Status RenderPass(int axis, uint32_t pass, Facing facing, BitVolume* parity,
-                    BitVolume* odd_columns, uint32_t* draws, const CancelToken& cancel) override;
+  Status RenderPass(int axis, uint32_t pass, const PassOutput& out, uint32_t* draws,
+                    const CancelToken& cancel) override;
   Status RenderSurface(BitVolume* surface, const CancelToken& cancel) override;
 
   // When set, voxels whose value hinges on a near-tie are ORed into *ties per axis render (a
@@ -44,7 +44,7 @@ class CpuSliceBackend final : public SliceBackend {
   const PassPlan* plan_ = nullptr;
   Grid grid_;
   std::vector<glm::dvec3> positions_;  // grid units (float-rounded in kGlCompatible)
-  BitVolume diff_;                    // per-pass toggles before the prefix XOR
+  BitVolume diff_, diff_entries_;     // per-pass toggles before the prefix XOR
   BitVolume* tie_sink_ = nullptr;
 };
 

@@ -42,9 +42,8 @@ GlSliceBackend::~GlSliceBackend() = default;
 
 Status GlSliceBackend::Init() {
   for (uint32_t a = 0; a < kAttachments; ++a) {
-    const std::string fragment = "#version 450 core\n#define ATTACHMENTS " + std::to_string(a + 1) +
-                                 "\n" + kSlicemapFragmentShader;
-    ASSIGN_OR_RETURN(programs_[a], LinkProgram(kSlicemapVertexShader, fragment));
+    const std::string count = "#version 450 core\n#define ATTACHMENTS " + std::to_string(a + 1) + "\n";
+    ASSIGN_OR_RETURN(programs_[a], LinkProgram(kSlicemapVertexShader, count + kSlicemapFragmentShader));
   }
   ASSIGN_OR_RETURN(surface_program_, LinkComputeProgram(kSurfaceComputeShader));
   surface_bits_ = MakeBuffer();
@@ -173,9 +172,19 @@ Status GlSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const P
   return CheckGlError("uploading the mesh");
 }
 
-Status GlSliceBackend::RenderPass(int axis, uint32_t pass_index, Facing facing, BitVolume* parity,
-                                  BitVolume* odd_columns, uint32_t* draws,
-                                  const CancelToken& cancel) {
+Status GlSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutput& out,
+                                  uint32_t* draws, const CancelToken& cancel) {
+  if (!out.entries) return DrawPass(axis, pass_index, GL_NONE, out.parity, out.odd, draws, cancel);
+  // Split by facing as two culled draws rather than one draw into twice the attachments:
+  // fill (one logic op per attachment per fragment) dominates, and each fragment then writes
+  // only its own half. Window space is (u, v) with y up, so GL's counter-clockwise front faces
+  // are normals along +w, as on the CPU.
+  RETURN_IF_ERROR(DrawPass(axis, pass_index, GL_BACK, out.parity, out.odd, draws, cancel));
+  return DrawPass(axis, pass_index, GL_FRONT, out.entries, out.odd_entries, draws, cancel);
+}
+
+Status GlSliceBackend::DrawPass(int axis, uint32_t pass_index, GLenum cull, BitVolume* parity,
+                                BitVolume* odd, uint32_t* draws, const CancelToken& cancel) {
   const Pass& pass = plan_->passes[pass_index];
   const auto frame = AxisFrame(axis);
   const uint32_t nu = grid_.dims[frame[0]], nv = grid_.dims[frame[1]], n = grid_.dims[frame[2]];
@@ -187,12 +196,11 @@ Status GlSliceBackend::RenderPass(int axis, uint32_t pass_index, Facing facing, 
   const auto [first_index, index_count] = pass_indices_[pass_index];
   if (index_count == 0) return Status::Ok();
 
-  // Window space is (u, v) with y up, so GL's counter-clockwise front faces are our kFront.
-  if (facing == Facing::kAll) {
+  if (cull == GL_NONE) {
     glDisable(GL_CULL_FACE);
   } else {
     glEnable(GL_CULL_FACE);
-    glCullFace(facing == Facing::kFront ? GL_BACK : GL_FRONT);
+    glCullFace(cull);
   }
   glBindVertexArray(vao_.get());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, ranges_.get());
@@ -232,8 +240,7 @@ Status GlSliceBackend::RenderPass(int axis, uint32_t pass_index, Facing facing, 
                        staging_.data() + size_t(a) * w * h * 4);
         }
         RETURN_IF_ERROR(CheckGlError("slicemap draw and readback"));
-        if (getenv("VOXEL_DEBUG_TIMING")) fprintf(stderr, "readpixels %.2f ms (%ux%u x%u)\n", std::chrono::duration<double, std::milli>(Clock::now() - read_start).count(), w, h, attachments);
-        ScatterRange(axis, u0, v0, w, h, base, attachments, parity, pass.open ? odd_columns : nullptr,
+        ScatterRange(axis, u0, v0, w, h, base, attachments, parity, pass.open ? odd : nullptr,
                      odd_slice);
         readback_ms_ += std::chrono::duration<double, std::milli>(Clock::now() - read_start).count();
       }

@@ -28,8 +28,8 @@ class GlSliceBackend final : public SliceBackend {
 
   std::string Name() const override { return "gl: " + context_->renderer(); }
   Status Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) override;
-  Status RenderPass(int axis, uint32_t pass, Facing facing, BitVolume* parity,
-                    BitVolume* odd_columns, uint32_t* draws, const CancelToken& cancel) override;
+  Status RenderPass(int axis, uint32_t pass, const PassOutput& out, uint32_t* draws,
+                    const CancelToken& cancel) override;
   Status RenderSurface(BitVolume* surface, const CancelToken& cancel) override;
   double TakeReadbackMs() override;
 
@@ -37,6 +37,10 @@ class GlSliceBackend final : public SliceBackend {
   explicit GlSliceBackend(std::unique_ptr<EglContext> context);
   Status Init();
   Status EnsureTargets(uint32_t width, uint32_t height);
+  // Draws pass `pass_index` along `axis` with the given face culling (GL_NONE: none) into
+  // parity/odd, every tile and bit range.
+  Status DrawPass(int axis, uint32_t pass_index, GLenum cull, BitVolume* parity, BitVolume* odd,
+                  uint32_t* draws, const CancelToken& cancel);
   void ScatterRange(int axis, uint32_t u0, uint32_t v0, uint32_t width, uint32_t height,
                     uint32_t base, uint32_t attachments, BitVolume* parity, BitVolume* odd,
                     uint32_t odd_slice);

@@ -63,7 +63,7 @@ uint64_t PositionHash(const glm::vec3& p) {
 }
 
 // Table sizes: a power of two at least twice `n` (load factor at most 1/2), at least 16.
-int TableBits(size_t n) { return std::max(4, int(std::bit_width(n + n / 2))); }
+int TableBits(size_t n) { return std::max(4, int(std::bit_width(std::max<size_t>(n, 1) * 2 - 1))); }
 
 // Valid, welded, non-degenerate triangles in input order, indexing `positions`. Welded indices
 // are given in order of first use by a valid triangle; each keeps the first such position.
@@ -108,7 +108,8 @@ Welded WeldAndFilter(const Mesh& mesh, PreparedMesh& out) {
     }
     glm::uvec3 wt(remap[t.x], remap[t.y], remap[t.z]);
     if (wt.x == kNone || wt.y == kNone || wt.z == kNone) {
-      // A welded input vertex was finite; only the others need looking at.
+      // Only a triangle with a corner not welded yet can be invalid: welded vertices passed
+      // this test before. Corners are welded in order, as they are first used.
       if (!Finite(in[t.x]) || !Finite(in[t.y]) || !Finite(in[t.z])) {
         ++out.dropped_invalid;
         continue;

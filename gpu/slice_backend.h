@@ -24,10 +24,18 @@ namespace voxel::gpu {
 
 class CancelToken;
 
-// Which triangles a pass draws, by the sign of their normal along the scan axis. Front ones
-// (normal along +axis, counter-clockwise in the projection) are where a ray travelling +axis
-// leaves the surface, back ones where it enters; leak-aware voting draws open passes split so.
-enum class Facing { kAll, kFront, kBack };
+// Where a pass's parity goes. Without `entries` all crossings go to `parity` (and, for open
+// passes, each column's total crossing parity to `odd`). With `entries` the pass is split by the
+// sign of each triangle's normal along the axis, in one draw: front-facing crossings (normal
+// along +axis, counter-clockwise in the projection: a ray travelling +axis leaves the surface)
+// go to parity/odd, back-facing ones (it enters) to entries/odd_entries. Leak-aware voting
+// draws open passes split so. Volumes are ORed into; column masks use MakeColumnMask layout.
+struct PassOutput {
+  BitVolume* parity = nullptr;
+  BitVolume* odd = nullptr;
+  BitVolume* entries = nullptr;
+  BitVolume* odd_entries = nullptr;
+};
 
 // One bit per column of axis `axis`, stored as a BitVolume of dims {rows, bits, 1} laid out so
 // that the engine can merge it with (x, z) rows of y bits: X -> rows z, bits y; Y -> rows x,
@@ -42,11 +50,11 @@ class SliceBackend {
   virtual std::string Name() const = 0;
   // Takes the job's mesh; valid until the next Begin. Called once per job.
   virtual Status Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) = 0;
-  // ORs the parity of plan.passes[pass] along `axis` into *parity (dims = grid dims). For open
-  // passes also ORs each column's total crossing parity into *odd_columns (MakeColumnMask
-  // layout); odd_columns may be null for closed passes. Adds the draws it made to *draws.
-  virtual Status RenderPass(int axis, uint32_t pass, Facing facing, BitVolume* parity,
-                            BitVolume* odd_columns, uint32_t* draws, const CancelToken& cancel) = 0;
+  // Renders the parity of plan.passes[pass] along `axis` into `out` (dims = grid dims; the
+  // column masks are used for open passes only and may be null otherwise). Adds the draws it
+  // made to *draws.
+  virtual Status RenderPass(int axis, uint32_t pass, const PassOutput& out, uint32_t* draws,
+                            const CancelToken& cancel) = 0;
   // ORs every voxel whose box a triangle touches (exact triangle/box overlap) into *surface.
   virtual Status RenderSurface(BitVolume* surface, const CancelToken& cancel) = 0;
   // Time of the last calls split into drawing and reading back (GL); CPU reports all as draw.

@@ -23,8 +23,8 @@ void main() {
 }
 )";
 
-// Compiled once per attachment count (1..8) with "#define ATTACHMENTS n" inserted after the
-// version line: a short axis then computes and writes only the words it has.
+// Compiled once per attachment count with "#define ATTACHMENTS n" (1..8) inserted after the
+// version line, so a short axis computes and writes only the words it has.
 inline constexpr const char* kSlicemapFragmentShader = R"(
 flat in uint v_group;
 in float v_depth;

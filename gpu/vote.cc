@@ -25,7 +25,21 @@ void ExpandColumnRow(const BitVolume& mask, int axis, uint32_t x, uint32_t z, si
   std::copy(src, src + row_words, out);
 }
 
+// Reuses the allocation when the dims match (clearing it), else allocates.
+void ResetVolume(BitVolume* v, glm::uvec3 dims) {
+  if (v->dims() == dims) {
+    v->Clear();
+  } else {
+    *v = BitVolume(dims);
+  }
+}
+
 }  // namespace
+
+void AxisVotes::Reset(glm::uvec3 grid_dims) {
+  ResetVolume(&solid, grid_dims);
+  leaked = false;
+}
 
 void AccumulateOpenPass(int axis, const BitVolume& exits, const BitVolume& entries,
                         const BitVolume& odd_exits, const BitVolume& odd_entries, AxisVotes* votes) {
@@ -35,10 +49,11 @@ void AccumulateOpenPass(int axis, const BitVolume& exits, const BitVolume& entri
   BitVolume odd = odd_exits;
   for (size_t i = 0; i < odd.word_count(); ++i) odd.data()[i] ^= odd_entries.data()[i];
   const bool leaks = odd.Count() > 0;
-  if (leaks && !votes->leak.word_count()) {
-    votes->leak = BitVolume(odd.dims());
-    votes->full = BitVolume(d);
-    votes->half = BitVolume(d);
+  if (leaks && !votes->leaked) {
+    ResetVolume(&votes->leak, odd.dims());
+    ResetVolume(&votes->full, d);
+    ResetVolume(&votes->half, d);
+    votes->leaked = true;
   }
   if (leaks) votes->leak.OrWith(odd);
   std::vector<uint64_t> leak_row(rw), te_row(rw), tn_row(rw);
@@ -80,7 +95,7 @@ void VotePlain(const std::array<AxisVotes, 3>& axes, BitVolume* out) {
 }
 
 void VoteLeakAware(const std::array<AxisVotes, 3>& axes, BitVolume* out) {
-  const bool any_leak = axes[0].leak.word_count() || axes[1].leak.word_count() || axes[2].leak.word_count();
+  const bool any_leak = axes[0].leaked || axes[1].leaked || axes[2].leaked;
   if (!any_leak) {
     VotePlain(axes, out);
     return;
@@ -97,9 +112,13 @@ void VoteLeakAware(const std::array<AxisVotes, 3>& axes, BitVolume* out) {
       const uint64_t* full[3];
       const uint64_t* half[3];
       for (int axis = 0; axis < 3; ++axis) {
-        ExpandColumnRow(axes[axis].leak, axis, x, z, rw, last_mask, leak[axis].data());
+        const bool has = axes[axis].leaked;
+        if (has) {
+          ExpandColumnRow(axes[axis].leak, axis, x, z, rw, last_mask, leak[axis].data());
+        } else {
+          std::fill(leak[axis].begin(), leak[axis].end(), 0);
+        }
         s[axis] = axes[axis].solid.Row(x, z);
-        const bool has = axes[axis].full.word_count() != 0;
         full[axis] = has ? axes[axis].full.Row(x, z) : zeros.data();
         half[axis] = has ? axes[axis].half.Row(x, z) : zeros.data();
       }

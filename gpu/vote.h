@@ -12,12 +12,17 @@ namespace voxel::gpu {
 //         of every group);
 //  leak:  the columns where some open group crosses its surface an odd number of times
 //         (MakeColumnMask layout); full, half: in those columns, the leaking groups' signed
-//         estimate of the winding number (below). All three stay empty (dims 0) until a leak.
+//         estimate of the winding number (below). The three are valid only once `leaked`.
+// Kept across jobs by the engine, so that hundreds of MiB are not mapped anew for each job.
 struct AxisVotes {
   BitVolume solid;
   BitVolume leak;
   BitVolume full;  // estimate >= 1
   BitVolume half;  // estimate == 1/2
+  bool leaked = false;
+
+  // Sizes `solid` for `grid_dims` and clears everything.
+  void Reset(glm::uvec3 grid_dims);
 };
 
 // Adds an open group's pass drawn in two halves: `exits` = parity of its front-facing

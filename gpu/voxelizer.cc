@@ -40,7 +40,13 @@ bool ColumnMaskBit(const BitVolume& mask, int axis, uint32_t x, uint32_t y, uint
   return mask.Get(x, y, 0);
 }
 
-Voxelizer::Voxelizer(std::unique_ptr<SliceBackend> backend) : backend_(std::move(backend)) {}
+struct Voxelizer::Workspace {
+  std::array<AxisVotes, 3> votes;
+  BitVolume exits, entries;
+};
+
+Voxelizer::Voxelizer(std::unique_ptr<SliceBackend> backend)
+    : backend_(std::move(backend)), workspace_(std::make_unique<Workspace>()) {}
 Voxelizer::~Voxelizer() = default;
 
 StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
@@ -78,25 +84,25 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
     // The plain vote and single axes take every group's parity as it is; the leak-aware vote
     // needs open groups drawn as exits and entries separately to see leaks and their sign.
     const bool leak_aware = axes.size() == 3 && options.vote == Vote::kLeakAware;
-    std::array<AxisVotes, 3> votes;
-    BitVolume exits, entries;
+    std::array<AxisVotes, 3>& votes = workspace_->votes;
+    BitVolume& exits = workspace_->exits;
+    BitVolume& entries = workspace_->entries;
     const Clock::time_point draw_start = Clock::now();
     for (int axis : axes) {
-      votes[axis].solid = BitVolume(grid.dims);
+      votes[axis].Reset(grid.dims);
       for (uint32_t p = 0; p < plan.passes.size(); ++p) {
         if (!leak_aware || !plan.passes[p].open) {
-          RETURN_IF_ERROR(backend_->RenderPass(axis, p, Facing::kAll, &votes[axis].solid, nullptr,
-                                               &stats.passes[axis], cancel));
+          PassOutput out;
+          out.parity = &votes[axis].solid;
+          RETURN_IF_ERROR(backend_->RenderPass(axis, p, out, &stats.passes[axis], cancel));
           continue;
         }
         if (exits.dims() != grid.dims) exits = entries = BitVolume(grid.dims);
         exits.Clear();
         entries.Clear();
         BitVolume odd_exits = MakeColumnMask(axis, grid), odd_entries = MakeColumnMask(axis, grid);
-        RETURN_IF_ERROR(backend_->RenderPass(axis, p, Facing::kFront, &exits, &odd_exits,
-                                             &stats.passes[axis], cancel));
-        RETURN_IF_ERROR(backend_->RenderPass(axis, p, Facing::kBack, &entries, &odd_entries,
-                                             &stats.passes[axis], cancel));
+        const PassOutput out{&exits, &odd_exits, &entries, &odd_entries};
+        RETURN_IF_ERROR(backend_->RenderPass(axis, p, out, &stats.passes[axis], cancel));
         AccumulateOpenPass(axis, exits, entries, odd_exits, odd_entries, &votes[axis]);
       }
     }
@@ -106,7 +112,7 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
 
     const Clock::time_point vote_start = Clock::now();
     if (axes.size() == 1) {
-      result.volume = std::move(votes[axes[0]].solid);
+      result.volume = votes[axes[0]].solid;
     } else if (!leak_aware) {
       VotePlain(votes, &result.volume);
     } else {

@@ -75,6 +75,7 @@ struct VoxelizeResult {
 // CpuSliceBackend (gpu/cpu_slice_backend.h). Not thread-safe: one job at a time per instance.
 class SliceBackend;
 
+// Runs jobs on one backend, one job at a time (it is not thread-safe: give each worker its own).
 class Voxelizer {
  public:
   explicit Voxelizer(std::unique_ptr<SliceBackend> backend);
@@ -88,7 +89,9 @@ class Voxelizer {
   SliceBackend& backend() const { return *backend_; }
 
  private:
+  struct Workspace;
   std::unique_ptr<SliceBackend> backend_;
+  std::unique_ptr<Workspace> workspace_;  // per-axis volumes reused across jobs
 };
 
 }  // namespace voxel::gpu

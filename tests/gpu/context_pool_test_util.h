@@ -92,10 +92,10 @@ class FlakyBackend final : public SliceBackend {
     begun_->fetch_add(1);
     return inner_->Begin(mesh, grid, plan);
   }
-  Status RenderPass(int axis, uint32_t pass, Facing facing, BitVolume* parity, BitVolume* odd_columns,
-                    uint32_t* draws, const CancelToken& cancel) override {
+  Status RenderPass(int axis, uint32_t pass, const PassOutput& out, uint32_t* draws,
+                    const CancelToken& cancel) override {
     if (failures_left_->fetch_sub(1) > 0) return Unavailable("injected GL_OUT_OF_MEMORY");
-    return inner_->RenderPass(axis, pass, facing, parity, odd_columns, draws, cancel);
+    return inner_->RenderPass(axis, pass, out, draws, cancel);
   }
   Status RenderSurface(BitVolume* surface, const CancelToken& cancel) override {
     return inner_->RenderSurface(surface, cancel);

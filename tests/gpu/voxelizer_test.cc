@@ -1,7 +1,9 @@
 // Engine behaviour on analytic shapes, on the CPU reference backend (GL equality is checked
 // separately in gl_vs_cpu_gl_test).
+#include <bit>
 #include <cmath>
 
+#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 
 #include "common/shapes.h"
@@ -157,6 +159,40 @@ TEST(VoxelizerTest, PassedDeadlineEndsTheJob) {
   const StatusOr<VoxelizeResult> r =
       voxelizer.Voxelize(sphere, FitOrDie(sphere, 16), VoxelizeOptions(), token);
   EXPECT_EQ(r.status().code(), StatusCode::kDeadlineExceeded);
+}
+
+// An open bowl (lower half of a sphere, no lid): every vertical column crosses it once and
+// leaks. The winding-number answer is the half ball, which the vote must still find.
+TEST(VoxelizerTest, OpenBowlIsFilledAsItsHalfBall) {
+  const Mesh sphere = MakeUvSphere({0, 0, 0}, 1.0, 64, 32);
+  Mesh bowl;
+  bowl.positions = sphere.positions;
+  for (const glm::uvec3& t : sphere.triangles) {
+    const float cz = (sphere.positions[t.x].z + sphere.positions[t.y].z + sphere.positions[t.z].z) / 3;
+    if (cz < 0) bowl.triangles.push_back(t);
+  }
+  const Grid grid = FitOrDie(sphere, 48);
+  BitVolume half_ball(grid.dims);
+  for (uint32_t x = 0; x < grid.dims.x; ++x)
+    for (uint32_t y = 0; y < grid.dims.y; ++y)
+      for (uint32_t z = 0; z < grid.dims.z; ++z) {
+        const glm::dvec3 c = grid.Center(x, y, z);
+        if (c.z < 0 && glm::dot(c, c) < 1.0) half_ball.Set(x, y, z);
+      }
+  auto iou = [&](const BitVolume& v) {
+    uint64_t both = 0, either = 0;
+    for (size_t i = 0; i < v.word_count(); ++i) {
+      both += std::popcount(v.data()[i] & half_ball.data()[i]);
+      either += std::popcount(v.data()[i] | half_ball.data()[i]);
+    }
+    return double(both) / double(either);
+  };
+  VoxelizeOptions plain;
+  plain.vote = Vote::kPlain;
+  const double leak_aware_iou = iou(RunCpu(bowl, grid, VoxelizeOptions()));
+  const double plain_iou = iou(RunCpu(bowl, grid, plain));
+  EXPECT_GT(leak_aware_iou, 0.98);
+  EXPECT_GE(leak_aware_iou, plain_iou - 1e-3);
 }
 
 }  // namespace
