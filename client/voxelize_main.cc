@@ -52,6 +52,8 @@ Voxelizes the triangle mesh IN (.obj or .drc) into a solid binvox volume.
                       seams coincide; components uses connected components only
   --no-batching       one pass per part instead of sharing passes (for comparison)
   --backend B         auto (default): GL on an EGL device, else CPU; gl: GL or fail; cpu
+  --egl-device D      auto (default: hardware such as NVIDIA first, then Mesa's software
+                      device), hardware, software, or an index of eglQueryDevicesEXT
   --stats             print one JSON object with counts and timings on stdout
   -h, --help          show this help
 
@@ -66,6 +68,7 @@ struct Config {
   uint32_t padding = 0;
   gpu::VoxelizeOptions options;
   gpu::BackendKind backend = gpu::BackendKind::kAuto;
+  std::string egl_device = "auto";
   bool stats = false;
   bool help = false;
 };
@@ -179,6 +182,10 @@ std::optional<UsageError> ParseFlags(int argc, char** argv, Config* config) {
       StatusOr<gpu::BackendKind> kind = gpu::ParseBackendKind(*v);
       if (!kind.ok()) return bad("must be auto, gl or cpu");
       config->backend = kind.value();
+    } else if (flag == "--egl-device") {
+      auto v = value();
+      if (!v || v->empty()) return bad("must be auto, hardware, software or a device index");
+      config->egl_device = *v;
     } else if (flag == "--stats") {
       if (!takes_no_value()) return bad("takes no value");
       config->stats = true;
@@ -268,6 +275,7 @@ Status Run(const Config& config) {
 
   gpu::BackendOptions backend_options;
   backend_options.kind = config.backend;
+  backend_options.egl_device = config.egl_device;
   ASSIGN_OR_RETURN(std::unique_ptr<gpu::SliceBackend> backend, gpu::CreateBackend(backend_options));
   const gpu::Voxelizer voxelizer(std::move(backend));
 

@@ -11,14 +11,15 @@ namespace voxel::gpu {
 
 namespace {
 
-// Jobs allocate and free volumes of up to hundreds of MiB, and so does llvmpipe per draw. With
-// glibc's defaults each such block is a fresh mmap that is page-faulted in and unmapped on free
-// (and the heap top is trimmed), which measured several times slower draws and volume setup.
-// Keeping freed memory in the process costs RSS up to the largest job, not more.
+// llvmpipe allocates and frees large blocks on every draw, and jobs do the same with volumes.
+// With glibc's defaults freed memory is trimmed from the heap top or unmapped, and the next
+// allocation page-faults it back in: measured here, draws at 1024^3 took 2.4 s instead of 0.36 s.
+// So freed memory stays in the process (trim threshold 1 GiB) and blocks up to 32 MiB, glibc's
+// largest allowed mmap threshold, come from the heap. Bigger volumes are reused by the engine.
 void KeepLargeAllocationsMapped() {
   static std::once_flag once;
   std::call_once(once, [] {
-    mallopt(M_MMAP_THRESHOLD, 1 << 30);
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
     mallopt(M_TRIM_THRESHOLD, 1 << 30);
   });
 }

@@ -101,6 +101,31 @@ TEST_F(GlVsCpuTest, AxisLongerThanOnePassMatchesCpu) {
   ExpectSame(stretched, ExplicitGrid({2048, 24, 24}, {-85.2, -1.1, -1.1}, 170.4 / 2048), "2048x24x24");
 }
 
+TEST_F(GlVsCpuTest, AxisLongerThanOneTileMatchesCpu) {
+  // 2100 columns along the tile's height for the Y and Z projections: two framebuffer tiles.
+  Mesh rod = MakeUvSphere({0, 0, 0}, 1.0, 32, 16);
+  for (glm::vec3& p : rod.positions) p.x *= 100.0f;
+  ExpectSame(rod, ExplicitGrid({2100, 16, 16}, {-100.5, -1.1, -1.1}, 201.0 / 2100), "2100x16x16");
+}
+
+TEST_F(GlVsCpuTest, SixtyFourDisjointSpheresTakeOneDrawPerAxisOnGl) {
+  Mesh mesh;
+  for (int i = 0; i < 64; ++i)
+    AppendMesh(mesh, MakeUvSphere({(i % 4) * 3.0, (i / 4 % 4) * 3.0, (i / 16) * 3.0}, 1.2, 16, 8));
+  const Grid grid = FitOrDie(mesh, 64);
+  VoxelizeOptions batched, unbatched;
+  unbatched.batching = false;
+  StatusOr<VoxelizeResult> a = voxelizer_->Voxelize(mesh, grid, batched, CancelToken());
+  StatusOr<VoxelizeResult> b = voxelizer_->Voxelize(mesh, grid, unbatched, CancelToken());
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->volume, b->volume);
+  EXPECT_EQ(a->volume, RunCpu(mesh, grid, batched, nullptr, nullptr, CpuPrecision::kGlCompatible));
+  for (int axis = 0; axis < 3; ++axis) {
+    EXPECT_EQ(a->stats.passes[axis], 1u);
+    EXPECT_EQ(b->stats.passes[axis], 64u);
+  }
+}
+
 class GlVsCpuRealMeshTest : public GlVsCpuTest, public ::testing::WithParamInterface<const char*> {};
 
 TEST_P(GlVsCpuRealMeshTest, RealMeshMatchesCpu) {
