@@ -27,9 +27,12 @@ find_package(Threads REQUIRED)
 find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
 find_package(glm REQUIRED)
 find_package(draco REQUIRED)
+find_package(gRPC REQUIRED)
+find_package(ZLIB REQUIRED)
 
 include_directories(${CMAKE_SOURCE_DIR})
 
+add_subdirectory(proto)
 add_subdirectory(common)
 add_subdirectory(gpu)
 add_subdirectory(client)
