@@ -28,7 +28,9 @@ class EglDisplay {
  public:
   // `choice`: "auto" (hardware devices first, NVIDIA before others, then software),
   // "hardware", "software", or a device index. Tries candidates in order until one
-  // initializes; UNAVAILABLE naming each failure otherwise.
+  // initializes; UNAVAILABLE naming each failure otherwise. The display terminates when this
+  // object dies, which also ends every context on the same device: use Shared() unless this
+  // is the only display of the process.
   static StatusOr<std::unique_ptr<EglDisplay>> Open(const std::string& choice);
   // One display per choice for the whole process: EGL returns the same handle for a device,
   // and eglTerminate is not reference counted, so every context of a process shares this one.

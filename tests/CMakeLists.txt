@@ -29,6 +29,7 @@ gtest_discover_tests(client_tests DISCOVERY_TIMEOUT 60)
 
 # Tests that need an EGL device (named *_gl_test; they skip with a reason when none exists).
 add_executable(gl_tests
+  gpu/egl_display_gl_test.cc
   gpu/context_pool_gl_test.cc
   gpu/gl_vs_cpu_gl_test.cc
 )
