@@ -126,6 +126,14 @@ TEST_F(GlVsCpuTest, SixtyFourDisjointSpheresTakeOneDrawPerAxisOnGl) {
   }
 }
 
+TEST_F(GlVsCpuTest, GridCuttingThroughTheMeshMatchesCpu) {
+  // Explicit bounds over part of the mesh: triangles cross the framebuffer's edges and the
+  // first and last slices, so GL clips them and parity starts mid-surface.
+  Mesh mesh = MakeTorus({0, 0, 0}, 1.0, 0.4, 96, 32);
+  AppendMesh(mesh, MakeUvSphere({0.3, 0.2, 0.1}, 0.8, 48, 24));
+  ExpectSame(mesh, ExplicitGrid({40, 37, 20}, {-0.61, -1.05, -0.23}, 0.025), "cut grid");
+}
+
 class GlVsCpuRealMeshTest : public GlVsCpuTest, public ::testing::WithParamInterface<const char*> {};
 
 TEST_P(GlVsCpuRealMeshTest, RealMeshMatchesCpu) {
