@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Accuracy against winding-number truth: every mesh of a folder at 128^3, four method variants.
-# usage: bench/accuracy.sh [MESH_DIR] [RESOLUTION]   (defaults: ../shared/data/meshes, 128)
+# usage: [BACKEND=gl|cpu] [ACCURACY_DOC=docs/accuracy.md] bench/accuracy.sh [MESH_DIR] [RESOLUTION]
+#        (defaults: gl, docs/accuracy.md, ../shared/data/meshes, 128)
 # Needs the build (scripts/build.sh) and the voxeval instrument (VOXEVAL_SRC, default
 # ../shared/tools/voxeval; built into build/voxeval). Writes docs/accuracy.md and
 # build/accuracy/results.jsonl.
@@ -8,9 +9,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 mesh_dir=${1:-../shared/data/meshes}
 res=${2:-128}
-backend=${BACKEND:-auto}
+backend=${BACKEND:-gl}
 voxeval_src=${VOXEVAL_SRC:-../shared/tools/voxeval}
-out=build/accuracy
+out=build/accuracy-$backend
 mkdir -p "$out"
 if [ ! -x build/voxeval/voxeval-truth ]; then
   make -s -C "$voxeval_src" BUILD="$(pwd)/build/voxeval" -j2 >/dev/null
@@ -48,5 +49,6 @@ for mesh in "$mesh_dir"/*.obj; do
   done
   echo "accuracy: $name done" >&2
 done
-python3 bench/accuracy_table.py "$out/results.jsonl" "$mesh_dir/README.md" "$res" > docs/accuracy.md
-echo "wrote docs/accuracy.md" >&2
+doc=${ACCURACY_DOC:-docs/accuracy.md}
+python3 bench/accuracy_table.py "$out/results.jsonl" "$mesh_dir/README.md" "$res" > "$doc"
+echo "wrote $doc" >&2

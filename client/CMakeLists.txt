@@ -7,3 +7,11 @@ target_link_libraries(voxel_client_io PUBLIC voxel_common)
 
 add_executable(voxelize voxelize_main.cc)
 target_link_libraries(voxelize PRIVATE voxel_client_io voxel_engine)
+
+# The one gRPC <-> voxel status mapping; its own target so the server can link it alone.
+add_library(voxel_grpc_status STATIC grpc_status.cc)
+target_link_libraries(voxel_grpc_status PUBLIC voxel_common gRPC::grpc++)
+
+# The service's client library.
+add_library(voxel_client STATIC voxelizer_client.cc)
+target_link_libraries(voxel_client PUBLIC voxel_proto voxel_common voxel_grpc_status)

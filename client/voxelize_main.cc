@@ -51,7 +51,8 @@ Voxelizes the triangle mesh IN (.obj or .drc) into a solid binvox volume.
   --grouping G        with --method grouped: adaptive (default) joins open pieces whose
                       seams coincide; components uses connected components only
   --no-batching       one pass per part instead of sharing passes (for comparison)
-  --backend B         auto (default): GL on an EGL device, else CPU; gl: GL or fail; cpu
+  --backend B         auto (default): GL on a hardware EGL device, else the CPU backend
+                      (faster than software GL); gl: GL on any EGL device or fail; cpu
   --egl-device D      auto (default: hardware such as NVIDIA first, then Mesa's software
                       device), hardware, software, or an index of eglQueryDevicesEXT
   --stats             print one JSON object with counts and timings on stdout

@@ -3,7 +3,8 @@ add_library(voxel_common STATIC
   draco_decoding.cc
   grid.cc
   mesh.cc
+  rle.cc
   shapes.cc
   status.cc
 )
-target_link_libraries(voxel_common PUBLIC glm::glm PRIVATE draco::draco)
+target_link_libraries(voxel_common PUBLIC glm::glm PRIVATE draco::draco ZLIB::ZLIB)

@@ -28,8 +28,13 @@ void KeepLargeAllocationsMapped() {
 
 StatusOr<std::unique_ptr<SliceBackend>> CreateBackend(const BackendOptions& options) {
   KeepLargeAllocationsMapped();
+  // kAuto with the default device takes GL on hardware only: on a software-only EGL device
+  // (llvmpipe) the CPU backend measured 1.4 to 3.3 times faster (docs/benchmarks.md).
+  const bool auto_device = options.egl_device == "auto";
+  const std::string device =
+      options.kind == BackendKind::kAuto && auto_device ? "hardware" : options.egl_device;
   if (options.kind != BackendKind::kCpu) {
-    StatusOr<std::unique_ptr<GlSliceBackend>> gl = GlSliceBackend::Create(options.egl_device);
+    StatusOr<std::unique_ptr<GlSliceBackend>> gl = GlSliceBackend::Create(device);
     if (gl.ok()) return std::unique_ptr<SliceBackend>(std::move(gl).value());
     if (options.kind == BackendKind::kGl) return gl.status();
   }

@@ -19,8 +19,10 @@ struct BackendOptions {
   unsigned cpu_threads = 0;  // CPU backend threads; 0 = hardware concurrency
 };
 
-// kAuto falls back to the CPU when no EGL device or context can be made; kGl fails instead
-// (UNAVAILABLE with the EGL error). Must be called on the thread that will use the backend.
+// kAuto: GL on a hardware EGL device (or on the device egl_device names), else the CPU
+// backend, which beats a software GL device (llvmpipe) on the same cores. kGl: GL on
+// egl_device ("auto" = hardware first, then software) or UNAVAILABLE with the EGL error. Must be
+// called on the thread that will use the backend.
 StatusOr<std::unique_ptr<SliceBackend>> CreateBackend(const BackendOptions& options);
 
 // "auto" | "gl" | "cpu" -> kind; INVALID_ARGUMENT otherwise.

@@ -1,13 +1,21 @@
 #!/usr/bin/env bash
 # Configures and builds the project into build/ (Release unless BUILD_TYPE says otherwise).
-# SANITIZE=1 builds with ASan+UBSan into build-asan/.
+# SANITIZE=1 builds with ASan+UBSan into build-asan/, SANITIZE=thread with TSan into build-tsan/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir=${BUILD_DIR:-build}
 args=(-DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}")
-if [ "${SANITIZE:-0}" = 1 ]; then
-  build_dir=${BUILD_DIR:-build-asan}
-  args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DVOXEL_SANITIZE=ON)
-fi
+case "${SANITIZE:-0}" in
+  0) ;;
+  1)
+    build_dir=${BUILD_DIR:-build-asan}
+    args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DVOXEL_SANITIZE=ON)
+    ;;
+  thread)
+    build_dir=${BUILD_DIR:-build-tsan}
+    args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DVOXEL_SANITIZE=thread)
+    ;;
+  *) echo "build.sh: SANITIZE must be 0, 1 (ASan+UBSan) or thread (TSan), got '$SANITIZE'" >&2; exit 2 ;;
+esac
 cmake -S . -B "$build_dir" -G Ninja "${args[@]}"
 cmake --build "$build_dir" -j "${JOBS:-$(nproc)}"

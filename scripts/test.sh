@@ -1,10 +1,29 @@
 #!/usr/bin/env bash
 # The test command: installs the Debian packages, builds, and runs every test (ctest).
 # On a machine without a GPU the GL tests run on Mesa's llvmpipe through headless EGL.
+# SANITIZE=1: ASan+UBSan build in build-asan/, every test, leaks checked (Mesa's suppressed).
+# SANITIZE=thread: TSan build in build-tsan/, only the tests labelled tsan (gl_tests and
+# engine_tests: the context pool, the engine, GL vs CPU), Mesa's races suppressed. The gRPC
+# tests are left out: Debian's gRPC and Abseil are not instrumented, so TSan cannot see their
+# locks and reports races inside them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 bash scripts/build.sh
 build_dir=${BUILD_DIR:-build}
-[ "${SANITIZE:-0}" = 1 ] && build_dir=${BUILD_DIR:-build-asan}
-ctest --test-dir "$build_dir" --output-on-failure -j "${JOBS:-2}" --timeout 600
+case "${SANITIZE:-0}" in
+  1)
+    build_dir=${BUILD_DIR:-build-asan}
+    # Options given in the environment already come last and win.
+    export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
+    export LSAN_OPTIONS="suppressions=$PWD/tests/lsan_mesa.supp:print_suppressions=0${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+    export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
+    ;;
+  thread)
+    build_dir=${BUILD_DIR:-build-tsan}
+    export TSAN_OPTIONS="suppressions=$PWD/tests/tsan_mesa.supp:halt_on_error=1:second_deadlock_stack=1${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
+    ;;
+esac
+ctest_args=()
+[ "${SANITIZE:-0}" = thread ] && ctest_args=(-L tsan)
+ctest --test-dir "$build_dir" --output-on-failure -j "${JOBS:-2}" --timeout 600 "${ctest_args[@]}"

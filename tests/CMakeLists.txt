@@ -1,13 +1,24 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+if(VOXEL_ASAN)
+  # In every test executable: keeps Mesa's GL driver loaded so that LeakSanitizer still sees its
+  # globals at exit (see the file). It uses EGL only where the executable links libEGL itself.
+  # Must come before the first add_executable.
+  add_library(voxel_lsan_keep_gl_driver OBJECT lsan_keep_gl_driver.cc)
+  target_link_libraries(voxel_lsan_keep_gl_driver PUBLIC GTest::gtest ${CMAKE_DL_LIBS})
+  link_libraries(voxel_lsan_keep_gl_driver)
+endif()
+
 # One executable per folder keeps link time low on 2 cores.
 add_executable(common_tests
   common/bit_volume_test.cc
   common/grid_test.cc
+  common/rle_test.cc
   common/shapes_test.cc
 )
-target_link_libraries(common_tests PRIVATE voxel_common GTest::gtest_main)
+# ZLIB::ZLIB directly: the tests check VolumeCrc32 against zlib's crc32 of PackBits().
+target_link_libraries(common_tests PRIVATE voxel_common ZLIB::ZLIB GTest::gtest_main)
 gtest_discover_tests(common_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(gpu_tests
@@ -35,11 +46,41 @@ add_executable(gl_tests
 )
 target_link_libraries(gl_tests PRIVATE voxel_engine voxel_client_io GTest::gtest_main)
 target_compile_definitions(gl_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")
-gtest_discover_tests(gl_tests DISCOVERY_TIMEOUT 120)
+# Label tsan: the tests SANITIZE=thread bash scripts/test.sh runs (the pool and the engine).
+gtest_discover_tests(gl_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS tsan)
 
 add_executable(engine_tests
   gpu/context_pool_test.cc
   gpu/voxelizer_test.cc
 )
 target_link_libraries(engine_tests PRIVATE voxel_engine GTest::gtest_main)
-gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tsan)
+
+# The client library against an in-process fake server (the real one is tested in server/).
+add_executable(service_tests
+  client/grpc_status_test.cc
+  client/voxelizer_client_test.cc
+)
+target_link_libraries(service_tests PRIVATE voxel_client GTest::gtest_main)
+gtest_discover_tests(service_tests DISCOVERY_TIMEOUT 60)
+
+# The server: unit tests of its parts, the service over 127.0.0.1, draining, the real binary
+# under SIGTERM, and the GL backend behind the service (skips without an EGL device).
+add_executable(server_tests
+  server/drain_test.cc
+  server/job_queue_test.cc
+  server/mesh_decoding_test.cc
+  server/request_validation_test.cc
+  server/server_config_test.cc
+  server/server_gl_test.cc
+  server/sigterm_test.cc
+  server/standard_services_test.cc
+  server/volume_chunker_test.cc
+  server/voxelize_service_test.cc
+)
+# draco::draco directly: the tests encode their meshes (and point clouds) themselves.
+target_link_libraries(server_tests PRIVATE voxel_server voxel_client draco::draco GTest::gtest_main)
+target_compile_definitions(server_tests PRIVATE
+  VOXELIZER_SERVER_BINARY="$<TARGET_FILE:voxelizer-server>")
+add_dependencies(server_tests voxelizer-server)
+gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)

@@ -9,7 +9,9 @@ namespace {
 
 TEST(EglDisplayGlTest, AutoPicksAHardwareDeviceWhenOneExistsElseSoftware) {
   StatusOr<std::vector<EglDeviceInfo>> devices = ListEglDevices();
-  if (!devices.ok()) GTEST_SKIP() << devices.status().ToString();
+  if (!devices.ok()) {
+    GTEST_SKIP() << devices.status().ToString();
+  }
   ASSERT_FALSE(devices->empty());
   bool any_hardware = false;
   for (const EglDeviceInfo& d : *devices) any_hardware |= !d.software;
@@ -22,7 +24,9 @@ TEST(EglDisplayGlTest, AutoPicksAHardwareDeviceWhenOneExistsElseSoftware) {
 
 TEST(EglDisplayGlTest, SoftwareChoiceGivesAnOpenGl45CoreContext) {
   StatusOr<std::shared_ptr<EglDisplay>> display = EglDisplay::Shared("software");
-  if (!display.ok()) GTEST_SKIP() << display.status().ToString();
+  if (!display.ok()) {
+    GTEST_SKIP() << display.status().ToString();
+  }
   EXPECT_TRUE((*display)->device().software);
   StatusOr<std::unique_ptr<EglContext>> context = EglContext::Create(*display);
   ASSERT_TRUE(context.ok()) << context.status().ToString();
@@ -30,7 +34,9 @@ TEST(EglDisplayGlTest, SoftwareChoiceGivesAnOpenGl45CoreContext) {
 }
 
 TEST(EglDisplayGlTest, BadChoicesAreInvalidArgument) {
-  if (!ListEglDevices().ok()) GTEST_SKIP() << "no EGL device enumeration";
+  if (!ListEglDevices().ok()) {
+    GTEST_SKIP() << "no EGL device enumeration";
+  }
   for (const char* choice : {"", "gpu0", "-1", "9999", "1x"}) {
     StatusOr<std::unique_ptr<EglDisplay>> display = EglDisplay::Open(choice);
     EXPECT_EQ(display.status().code(), StatusCode::kInvalidArgument) << "'" << choice << "'";

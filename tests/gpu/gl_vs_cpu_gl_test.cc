@@ -21,7 +21,9 @@ class GlVsCpuTest : public ::testing::Test {
  protected:
   void SetUp() override {
     StatusOr<std::unique_ptr<GlSliceBackend>> backend = GlSliceBackend::Create("auto");
-    if (!backend.ok()) GTEST_SKIP() << "no EGL device: " << backend.status().ToString();
+    if (!backend.ok()) {
+      GTEST_SKIP() << "no EGL device: " << backend.status().ToString();
+    }
     voxelizer_ = std::make_unique<Voxelizer>(std::move(backend).value());
   }
 

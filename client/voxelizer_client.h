@@ -1,0 +1,75 @@
+// A blocking client for the Voxelizer service: uploads a Draco mesh, and returns the decoded
+// volume only after checking it against the server's summary (solid count and crc32).
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string_view>
+#include <vector>
+
+#include <grpcpp/channel.h>
+
+#include "common/bit_volume.h"
+#include "common/grid.h"
+#include "common/status.h"
+#include "voxelizer/v1/voxelizer.grpc.pb.h"
+
+namespace voxel::client {
+
+struct RemoteResult {
+  BitVolume volume;
+  Grid grid;  // from the header: dims, origin, voxel size
+  voxelizer::v1::VolumeHeader header;
+  voxelizer::v1::VolumeSummary summary;
+};
+
+// Called on the calling thread for each Progress message the server sends.
+using ProgressFn = std::function<void(const voxelizer::v1::Progress&)>;
+
+// What this client agrees to allocate for a reply, whatever the server says: a guard against a
+// buggy or hostile server, not the service's limits (GetServerInfo has those).
+struct ClientLimits {
+  uint32_t max_dim = 16384;                // voxels along any axis
+  uint64_t max_voxels = uint64_t(1) << 34;  // 2 GiB of bits
+};
+
+class VoxelizerClient {
+ public:
+  // The channel is shared; calls on one client may run from several threads at once.
+  explicit VoxelizerClient(std::shared_ptr<grpc::Channel> channel, ClientLimits limits = {});
+
+  // One Voxelize call: the options, then `draco_bytes` in messages of at most `chunk_bytes`
+  // (> 0), then reads the whole reply. `deadline` counts from the call; zero means none.
+  // Errors: the server's status mapped by FromGrpcStatus (code and message as sent);
+  // DEADLINE_EXCEEDED when the deadline passes; RESOURCE_EXHAUSTED when the header's grid is
+  // over `limits`; INTERNAL for a reply that breaks the protocol (runs before the header, slab
+  // ranges out of order, overlapping or missing, bad runs, no summary) or that fails its check
+  // ("checksum mismatch", "solid voxel count mismatch").
+  StatusOr<RemoteResult> Voxelize(std::string_view draco_bytes,
+                                  const voxelizer::v1::VoxelizeOptions& options,
+                                  std::chrono::milliseconds deadline = std::chrono::milliseconds(0),
+                                  size_t chunk_bytes = size_t(1) << 20,
+                                  const ProgressFn& progress = nullptr) const;
+  StatusOr<RemoteResult> Voxelize(const std::vector<uint8_t>& draco_bytes,
+                                  const voxelizer::v1::VoxelizeOptions& options,
+                                  std::chrono::milliseconds deadline = std::chrono::milliseconds(0),
+                                  size_t chunk_bytes = size_t(1) << 20,
+                                  const ProgressFn& progress = nullptr) const {
+    return Voxelize(std::string_view(reinterpret_cast<const char*>(draco_bytes.data()),
+                                     draco_bytes.size()),
+                    options, deadline, chunk_bytes, progress);
+  }
+
+  // Errors: the server's status, mapped; DEADLINE_EXCEEDED (zero deadline means none).
+  StatusOr<voxelizer::v1::ServerInfo> GetServerInfo(
+      std::chrono::milliseconds deadline = std::chrono::milliseconds(0)) const;
+
+ private:
+  std::unique_ptr<voxelizer::v1::Voxelizer::Stub> stub_;
+  ClientLimits limits_;
+};
+
+}  // namespace voxel::client

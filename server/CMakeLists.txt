@@ -1,0 +1,25 @@
+# The service: everything but main() in one library, so that tests start a server in-process.
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+
+add_library(voxel_server STATIC
+  call_registry.cc
+  job_queue.cc
+  logging.cc
+  mesh_decoding.cc
+  outcome_counters.cc
+  pool_job.cc
+  request_validation.cc
+  server.cc
+  server_config.cc
+  service.cc
+  volume_chunker.cc
+  voxelize_call.cc
+)
+target_link_libraries(voxel_server PUBLIC
+  voxel_engine voxel_proto voxel_grpc_status gRPC::grpc++ gRPC::grpc++_reflection
+  spdlog::spdlog fmt::fmt)
+target_compile_definitions(voxel_server PRIVATE VOXEL_VERSION="${PROJECT_VERSION}")
+
+add_executable(voxelizer-server main.cc)
+target_link_libraries(voxelizer-server PRIVATE voxel_server)

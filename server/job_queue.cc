@@ -1,0 +1,75 @@
+#include "server/job_queue.h"
+
+#include <string>
+
+namespace voxel::server {
+
+// Per-axis votes and parities, exits, entries, the result and the surface: measured peaks are
+// near ten grid-sized bit volumes; twelve leaves room for allocator slack.
+constexpr uint64_t kVolumesPerJob = 12;
+
+uint64_t EstimateJobBytes(const Grid& grid, uint64_t upload_bytes, uint64_t mesh_bytes) {
+  return (grid.VoxelCount() + 7) / 8 * kVolumesPerJob + upload_bytes + mesh_bytes;
+}
+
+JobQueue::Ticket::~Ticket() {
+  std::lock_guard<std::mutex> lock(queue_->mutex_);
+  if (phase_ == Phase::kQueued) --queue_->queued_;
+  if (phase_ == Phase::kRunning) --queue_->running_;
+  queue_->reserved_ -= bytes_;
+}
+
+void JobQueue::Ticket::MarkRunning() {
+  std::lock_guard<std::mutex> lock(queue_->mutex_);
+  if (phase_ != Phase::kQueued) return;
+  --queue_->queued_;
+  ++queue_->running_;
+  phase_ = Phase::kRunning;
+}
+
+void JobQueue::Ticket::MarkDone() {
+  std::lock_guard<std::mutex> lock(queue_->mutex_);
+  if (phase_ == Phase::kQueued) --queue_->queued_;
+  if (phase_ == Phase::kRunning) --queue_->running_;
+  phase_ = Phase::kDone;
+}
+
+StatusOr<std::shared_ptr<JobQueue::Ticket>> JobQueue::Admit(uint64_t estimated_bytes) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const size_t capacity = limits_.queue_capacity + limits_.workers;
+  if (queued_ + running_ >= capacity)
+    return ResourceExhausted("queue full: " + std::to_string(queued_) + " queued and " +
+                             std::to_string(running_) + " running jobs (capacity " +
+                             std::to_string(capacity) + "); retry later");
+  if (estimated_bytes > limits_.memory_budget_bytes)
+    return ResourceExhausted("memory budget: the job needs about " +
+                             std::to_string(estimated_bytes >> 20) +
+                             " MiB, more than the server's memory_budget_bytes (" +
+                             std::to_string(limits_.memory_budget_bytes >> 20) +
+                             " MiB); use a coarser grid");
+  if (estimated_bytes > limits_.memory_budget_bytes - reserved_)
+    return ResourceExhausted("memory budget: the job needs about " +
+                             std::to_string(estimated_bytes >> 20) + " MiB and only " +
+                             std::to_string((limits_.memory_budget_bytes - reserved_) >> 20) +
+                             " MiB are free now; retry later");
+  ++queued_;
+  reserved_ += estimated_bytes;
+  return std::shared_ptr<Ticket>(new Ticket(this, estimated_bytes));
+}
+
+size_t JobQueue::queued() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return queued_;
+}
+
+size_t JobQueue::running() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return running_;
+}
+
+uint64_t JobQueue::reserved_bytes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return reserved_;
+}
+
+}  // namespace voxel::server

@@ -1,0 +1,77 @@
+// Admission: how many jobs the server takes on, and how much memory they may need together.
+//
+// The worker pool (gpu::ContextPool) queues without bound; this is the bound in front of it. A
+// job is admitted when
+//   queued + running < queue_capacity + workers   and   reserved + estimate <= memory_budget,
+// otherwise Admit answers RESOURCE_EXHAUSTED at once (the client should back off), so a burst
+// never turns into unbounded waiting or memory. A ticket walks queued -> running -> done:
+// the slot is freed when the job leaves its worker, but the memory stays reserved until the
+// ticket dies, because the finished volume is still held while it streams to the client.
+//
+// Thread safety: all methods, and a ticket's, may be called from any thread. The JobQueue must
+// outlive its tickets.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+
+#include "common/grid.h"
+#include "common/status.h"
+
+namespace voxel::server {
+
+struct AdmissionLimits {
+  size_t queue_capacity = 16;
+  size_t workers = 1;
+  uint64_t memory_budget_bytes = uint64_t(8) << 30;
+};
+
+// The working memory a job of this grid and mesh is expected to need: the engine holds about
+// a dozen bit volumes of the grid at once, plus the upload and the decoded mesh.
+uint64_t EstimateJobBytes(const Grid& grid, uint64_t upload_bytes, uint64_t mesh_bytes);
+
+class JobQueue {
+ public:
+  class Ticket {
+   public:
+    ~Ticket();
+    Ticket(const Ticket&) = delete;
+    Ticket& operator=(const Ticket&) = delete;
+    // A worker picked the job up. No effect unless queued.
+    void MarkRunning();
+    // The job left its worker (with any outcome). Frees the slot; the memory stays reserved.
+    void MarkDone();
+    uint64_t bytes() const { return bytes_; }
+
+   private:
+    friend class JobQueue;
+    enum class Phase { kQueued, kRunning, kDone };
+    Ticket(JobQueue* queue, uint64_t bytes) : queue_(queue), bytes_(bytes) {}
+    JobQueue* queue_;
+    const uint64_t bytes_;
+    Phase phase_ = Phase::kQueued;  // guarded by queue_->mutex_
+  };
+
+  explicit JobQueue(const AdmissionLimits& limits) : limits_(limits) {}
+  JobQueue(const JobQueue&) = delete;
+  JobQueue& operator=(const JobQueue&) = delete;
+
+  // A ticket (shared: the call and the job hold it), or RESOURCE_EXHAUSTED naming the limit.
+  StatusOr<std::shared_ptr<Ticket>> Admit(uint64_t estimated_bytes);
+
+  size_t queued() const;
+  size_t running() const;
+  uint64_t reserved_bytes() const;
+  const AdmissionLimits& limits() const { return limits_; }
+
+ private:
+  const AdmissionLimits limits_;
+  mutable std::mutex mutex_;
+  size_t queued_ = 0;        // guarded by mutex_
+  size_t running_ = 0;       // guarded by mutex_
+  uint64_t reserved_ = 0;    // guarded by mutex_
+};
+
+}  // namespace voxel::server

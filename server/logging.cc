@@ -1,0 +1,64 @@
+#include "server/logging.h"
+
+#include <memory>
+
+#include <spdlog/pattern_formatter.h>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+namespace voxel::server {
+namespace {
+
+// %* in the pattern: the message as the inside of a JSON string. Messages carry client text
+// (labels, Draco's errors), so quoting must not be left to luck.
+class JsonEscapedMessage final : public spdlog::custom_flag_formatter {
+ public:
+  void format(const spdlog::details::log_msg& msg, const std::tm&,
+              spdlog::memory_buf_t& dest) override {
+    static constexpr char kHex[] = "0123456789abcdef";
+    for (char c : msg.payload) {
+      const auto u = static_cast<unsigned char>(c);
+      if (c == '"' || c == '\\') {
+        dest.push_back('\\');
+        dest.push_back(c);
+      } else if (c == '\n') {
+        dest.append(std::string_view("\\n"));
+      } else if (u < 0x20) {
+        const char esc[] = {'\\', 'u', '0', '0', kHex[u >> 4], kHex[u & 15]};
+        dest.append(esc, esc + sizeof(esc));
+      } else {
+        dest.push_back(c);
+      }
+    }
+  }
+  std::unique_ptr<custom_flag_formatter> clone() const override {
+    return std::make_unique<JsonEscapedMessage>();
+  }
+};
+
+}  // namespace
+
+Status ConfigureLogging(const std::string& level_name, LogFormat format) {
+  const spdlog::level::level_enum level = spdlog::level::from_str(level_name);
+  if (level == spdlog::level::off && level_name != "off")
+    return InvalidArgument("log level: unknown '" + level_name + "'");
+  auto logger = std::make_shared<spdlog::logger>(
+      "voxelizer", std::make_shared<spdlog::sinks::stderr_sink_mt>());
+  // JSON lines carry UTC times (with a Z), text lines local ones for people reading them.
+  auto formatter = std::make_unique<spdlog::pattern_formatter>(
+      format == LogFormat::kJson ? spdlog::pattern_time_type::utc
+                                 : spdlog::pattern_time_type::local);
+  if (format == LogFormat::kJson) {
+    formatter->add_flag<JsonEscapedMessage>('*').set_pattern(
+        R"({"time":"%Y-%m-%dT%H:%M:%S.%fZ","level":"%l","thread":%t,"msg":"%*"})");
+  } else {
+    formatter->set_pattern("%Y-%m-%d %H:%M:%S.%e %^%L%$ [%t] %v");
+  }
+  logger->set_formatter(std::move(formatter));
+  logger->set_level(level);
+  logger->flush_on(spdlog::level::warn);
+  spdlog::set_default_logger(std::move(logger));
+  return Status::Ok();
+}
+
+}  // namespace voxel::server

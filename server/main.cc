@@ -1,0 +1,92 @@
+// voxelizer-server: flags and environment -> ServerConfig (here only), logging, the server,
+// then wait for SIGTERM/SIGINT and drain. Exit 0 after a drain, 1 when the server cannot
+// start, 2 on a usage error.
+#include <pthread.h>
+#include <signal.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+
+#include "server/logging.h"
+#include "server/server.h"
+#include "server/server_config.h"
+
+namespace {
+
+constexpr int kExitError = 1;
+constexpr int kExitUsage = 2;
+
+// Written to a temporary name first: a reader polling for the file never sees it half written.
+voxel::Status WritePortFile(const std::string& path, int port) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << port << "\n";
+    if (!out.good()) return voxel::Unavailable("cannot write " + tmp);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    return voxel::Unavailable("cannot rename " + tmp + " to " + path);
+  return voxel::Status::Ok();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  voxel::StatusOr<voxel::server::ServerConfig> parsed = voxel::server::ParseServerConfig(
+      args, [](const std::string& name) -> std::optional<std::string> {
+        const char* value = std::getenv(name.c_str());
+        if (value == nullptr) return std::nullopt;
+        return std::string(value);
+      });
+  if (!parsed.ok()) {
+    std::fprintf(stderr, "voxelizer-server: %s\n\n%s", parsed.status().message().c_str(),
+                 voxel::server::ServerUsage());
+    return kExitUsage;
+  }
+  const voxel::server::ServerConfig config = parsed.value();
+  if (config.help) {
+    std::fputs(voxel::server::ServerUsage(), stdout);
+    return 0;
+  }
+  if (voxel::Status s = voxel::server::ConfigureLogging(config.log_level, config.log_format);
+      !s.ok()) {
+    std::fprintf(stderr, "voxelizer-server: %s\n", s.message().c_str());
+    return kExitUsage;
+  }
+
+  // Blocked before any thread exists, so every thread inherits the mask and the signals are
+  // only ever taken by the sigwait below, never delivered into a gRPC or GL thread.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  voxel::StatusOr<std::unique_ptr<voxel::server::Server>> server =
+      voxel::server::Server::Start(config);
+  if (!server.ok()) {
+    spdlog::critical("cannot start: {}", server.status().ToString());
+    return kExitError;
+  }
+  if (!config.port_file.empty()) {
+    if (voxel::Status s = WritePortFile(config.port_file, server.value()->port()); !s.ok()) {
+      spdlog::critical("{}", s.ToString());
+      return kExitError;
+    }
+  }
+
+  int signal_number = 0;
+  sigwait(&signals, &signal_number);
+  spdlog::info("received {}: draining for up to {} ms", signal_number == SIGTERM ? "SIGTERM" : "SIGINT",
+               config.drain_timeout.count());
+  server.value()->Shutdown(std::chrono::steady_clock::now() + config.drain_timeout);
+  server.value().reset();
+  return 0;
+}

@@ -1,0 +1,57 @@
+#include "server/mesh_decoding.h"
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "common/draco_decoding.h"
+
+namespace voxel::server {
+namespace {
+
+std::string Describe(const glm::vec3& p) {
+  char text[96];
+  std::snprintf(text, sizeof(text), "(%g, %g, %g)", double(p.x), double(p.y), double(p.z));
+  return text;
+}
+
+}  // namespace
+
+StatusOr<Mesh> DecodeUploadedMesh(std::string_view bytes, const MeshLimits& limits) {
+  if (bytes.empty()) return InvalidArgument("mesh_chunk: no mesh bytes were sent");
+  StatusOr<Mesh> decoded =
+      DecodeDracoMesh(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+  if (!decoded.ok())
+    return Status(decoded.status().code(), "mesh: " + decoded.status().message());
+  Mesh mesh = std::move(decoded).value();
+
+  if (mesh.triangles.empty()) return InvalidArgument("mesh: has no triangles");
+  if (mesh.triangles.size() > limits.max_triangles)
+    return ResourceExhausted("mesh: " + std::to_string(mesh.triangles.size()) +
+                             " triangles exceed the server's max_triangles of " +
+                             std::to_string(limits.max_triangles));
+  // The decoder checks indices too; checking again costs little and keeps the engine's
+  // precondition local to where it is promised.
+  const size_t vertices = mesh.positions.size();
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const glm::uvec3& tri = mesh.triangles[t];
+    for (int c = 0; c < 3; ++c)
+      if (tri[c] >= vertices)
+        return InvalidArgument("mesh: triangle " + std::to_string(t) + " uses vertex " +
+                               std::to_string(tri[c]) + " of " + std::to_string(vertices));
+  }
+  for (size_t v = 0; v < vertices; ++v) {
+    const glm::vec3& p = mesh.positions[v];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      return InvalidArgument("mesh: position " + std::to_string(v) + " is not finite " +
+                             Describe(p));
+  }
+  return mesh;
+}
+
+uint64_t MeshBytes(const Mesh& mesh) {
+  return uint64_t(mesh.positions.size()) * sizeof(glm::vec3) +
+         uint64_t(mesh.triangles.size()) * sizeof(glm::uvec3);
+}
+
+}  // namespace voxel::server

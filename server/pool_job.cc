@@ -1,0 +1,77 @@
+#include "server/pool_job.h"
+
+#include <atomic>
+#include <chrono>
+#include <new>
+#include <optional>
+#include <utility>
+
+#include <spdlog/spdlog.h>
+
+namespace voxel::server {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Shared by every copy of the pool's job function; the last copy dies with the pool's job.
+class Completion {
+ public:
+  Completion(PoolJob job, PoolJobDone done)
+      : job_(std::move(job)), done_(std::move(done)), submitted_(Clock::now()) {}
+  Completion(const Completion&) = delete;
+  Completion& operator=(const Completion&) = delete;
+
+  ~Completion() {
+    if (answered_.load()) return;
+    Status why = job_.token->Check();
+    if (why.ok())
+      why = Unavailable(job_.calls && job_.calls->draining()
+                            ? "server shutting down before the job could run; retry elsewhere"
+                            : "no worker has a usable GPU context; retry later");
+    Answer(std::move(why));
+  }
+
+  const PoolJob& job() const { return job_; }
+  void Started() {
+    job_.ticket->MarkRunning();
+    queue_ms_ = std::chrono::duration<double, std::milli>(Clock::now() - submitted_).count();
+  }
+  void Answer(StatusOr<gpu::VoxelizeResult> result) {
+    if (answered_.exchange(true)) return;
+    job_.ticket->MarkDone();
+    done_(std::move(result), queue_ms_);
+  }
+
+ private:
+  const PoolJob job_;
+  const PoolJobDone done_;
+  const Clock::time_point submitted_;
+  double queue_ms_ = 0.0;  // written by the worker before Answer, read in Answer
+  std::atomic<bool> answered_{false};
+};
+
+}  // namespace
+
+void RunOnPool(gpu::ContextPool& pool, PoolJob job, PoolJobDone done) {
+  std::shared_ptr<const gpu::CancelToken> token = job.token;
+  auto completion = std::make_shared<Completion>(std::move(job), std::move(done));
+  auto work = [completion](gpu::Voxelizer& voxelizer) -> Status {
+    const PoolJob& job = completion->job();
+    completion->Started();
+    spdlog::debug("job={} started on a worker ({})", job.job_id, voxelizer.backend().Name());
+    std::optional<StatusOr<gpu::VoxelizeResult>> result;
+    try {
+      result.emplace(voxelizer.Voxelize(*job.mesh, job.grid, job.options, *job.token));
+    } catch (const std::bad_alloc&) {
+      result.emplace(ResourceExhausted("out of memory while voxelizing; use a coarser grid"));
+    }
+    // Returned to the pool too: UNAVAILABLE tells it the context is suspect.
+    Status status = result->status();
+    completion->Answer(std::move(*result));
+    return status;
+  };
+  completion.reset();  // the pool's copy alone decides when an unrun job is answered
+  (void)pool.Lease(std::move(work), std::move(token));
+}
+
+}  // namespace voxel::server

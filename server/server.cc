@@ -1,0 +1,109 @@
+#include "server/server.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <spdlog/spdlog.h>
+
+#include "server/volume_chunker.h"
+
+#ifndef VOXEL_VERSION
+#define VOXEL_VERSION "unknown"
+#endif
+
+namespace voxel::server {
+namespace {
+
+// The service's own name in the health service, besides the server-wide "".
+constexpr char kServiceName[] = "voxelizer.v1.Voxelizer";
+
+}  // namespace
+
+StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, ServerHooks hooks) {
+  std::unique_ptr<Server> server(new Server());
+
+  gpu::ContextPoolOptions pool_options;
+  pool_options.workers = config.workers;
+  pool_options.backend = config.backend;
+  pool_options.make_backend = std::move(hooks.make_backend);
+  ASSIGN_OR_RETURN(server->pool_, gpu::ContextPool::Create(pool_options));
+  std::string devices;
+  for (const std::string& renderer : server->pool_->Renderers())
+    devices += (devices.empty() ? "" : "; ") + renderer;
+  spdlog::info("{} workers: {}", server->pool_->workers(), devices);
+
+  AdmissionLimits admission;
+  admission.queue_capacity = config.queue_capacity;
+  admission.workers = config.workers;
+  admission.memory_budget_bytes = config.memory_budget_bytes;
+  server->queue_ = std::make_unique<JobQueue>(admission);
+
+  ServiceState state;
+  state.request_limits.max_resolution = config.max_resolution;
+  state.request_limits.max_voxels = config.max_voxels;
+  state.mesh_limits.max_triangles = config.max_triangles;
+  state.max_upload_bytes = config.max_upload_bytes;
+  state.chunk_bytes = hooks.chunk_bytes ? hooks.chunk_bytes : kDefaultChunkBytes;
+  state.pool = server->pool_.get();
+  state.queue = server->queue_.get();
+  state.calls = &server->calls_;
+  state.outcomes = &server->outcomes_;
+  state.started = std::chrono::steady_clock::now();
+  ServerIdentity identity;
+  identity.version = VOXEL_VERSION;
+  identity.queue_capacity = config.queue_capacity;
+  identity.memory_budget_bytes = config.memory_budget_bytes;
+  server->service_ = std::make_unique<VoxelizerService>(state, identity);
+
+  // Both are process-wide switches read by the builder; setting them again is harmless.
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  // gRPC sets SO_REUSEPORT by default, which would let a second server silently share a fixed
+  // port with this one.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &server->port_);
+  builder.RegisterService(server->service_.get());
+  server->grpc_server_ = builder.BuildAndStart();
+  if (!server->grpc_server_ || server->port_ == 0)
+    return Unavailable("cannot listen on " + config.listen);
+  server->SetServing(true);
+  spdlog::info("voxelizer-server {} serving on {} (port {})", VOXEL_VERSION, config.listen,
+               server->port_);
+  return server;
+}
+
+// A second's grace: calls that have just answered their client may still be on their way to
+// OnDone.
+Server::~Server() { Shutdown(std::chrono::steady_clock::now() + std::chrono::seconds(1)); }
+
+void Server::SetServing(bool serving) {
+  grpc::HealthCheckServiceInterface* health = grpc_server_->GetHealthCheckService();
+  if (health == nullptr) return;
+  health->SetServingStatus(serving);  // every service, "" included
+  health->SetServingStatus(kServiceName, serving);
+}
+
+void Server::Shutdown(std::chrono::steady_clock::time_point deadline) {
+  std::lock_guard<std::mutex> lock(shutdown_mutex_);
+  if (stopped_) return;
+  stopped_ = true;
+  if (grpc_server_) {
+    calls_.StartDraining();
+    SetServing(false);
+    const size_t active = calls_.active();
+    if (active > 0) spdlog::info("draining: {} calls in flight", active);
+    const bool idle = calls_.WaitIdle(deadline);
+    if (!idle) {
+      spdlog::warn("drain timeout: cancelling {} calls still in flight", calls_.active());
+      calls_.CancelAll();
+    }
+    // Idle: nothing left to wait for. Otherwise the deadline has passed, and gRPC cancels the
+    // remaining calls at once; it returns when every call's OnDone has run.
+    grpc_server_->Shutdown(std::chrono::system_clock::now());
+    grpc_server_->Wait();
+  }
+  pool_.reset();  // joins the workers; each destroys its context on its own thread
+  spdlog::info("server stopped");
+}
+
+}  // namespace voxel::server

@@ -1,0 +1,28 @@
+// What every call shares. The Server owns all of it and outlives every call (its Shutdown
+// waits for the last call's OnDone before anything here is destroyed); calls hold pointers.
+#pragma once
+
+#include <chrono>
+
+#include "gpu/context_pool.h"
+#include "server/call_registry.h"
+#include "server/job_queue.h"
+#include "server/mesh_decoding.h"
+#include "server/outcome_counters.h"
+#include "server/request_validation.h"
+
+namespace voxel::server {
+
+struct ServiceState {
+  RequestLimits request_limits;
+  MeshLimits mesh_limits;
+  uint64_t max_upload_bytes = 0;
+  size_t chunk_bytes = 0;  // VoxelRuns payload per message (volume_chunker.h)
+  gpu::ContextPool* pool = nullptr;
+  JobQueue* queue = nullptr;
+  CallRegistry* calls = nullptr;
+  OutcomeCounters* outcomes = nullptr;
+  std::chrono::steady_clock::time_point started;
+};
+
+}  // namespace voxel::server

@@ -1,0 +1,292 @@
+#include "server/voxelize_call.h"
+
+#include <utility>
+
+#include <spdlog/spdlog.h>
+
+#include "client/grpc_status.h"
+#include "common/rle.h"
+#include "server/mesh_decoding.h"
+#include "server/pool_job.h"
+
+namespace voxel::server {
+namespace {
+
+namespace v1 = ::voxelizer::v1;
+using Clock = std::chrono::steady_clock;
+
+double MsBetween(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// gRPC gives the deadline on the system clock (time_point::max() when there is none); the
+// engine checks a steady one.
+std::shared_ptr<gpu::CancelToken> TokenFor(const grpc::CallbackServerContext& context) {
+  const auto deadline = context.deadline();
+  const auto now = std::chrono::system_clock::now();
+  if (deadline >= now + std::chrono::hours(24 * 365))
+    return std::make_shared<gpu::CancelToken>();
+  return std::make_shared<gpu::CancelToken>(
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(deadline - now));
+}
+
+RequestOptions CopyOptions(const v1::VoxelizeOptions& in) {
+  RequestOptions out;
+  out.resolution = in.resolution();
+  out.voxel_size = in.voxel_size();
+  if (in.has_bounds()) {
+    Box3 box;
+    box.min = {in.bounds().min().x(), in.bounds().min().y(), in.bounds().min().z()};
+    box.max = {in.bounds().max().x(), in.bounds().max().y(), in.bounds().max().z()};
+    box.empty = false;
+    out.bounds = box;
+  }
+  out.padding = in.padding();
+  out.mode = int(in.mode());
+  out.method = int(in.method());
+  out.vote = int(in.vote());
+  out.grouping = int(in.grouping());
+  out.disable_batching = in.disable_batching();
+  out.cubic = in.cubic();
+  out.label = in.label();
+  return out;
+}
+
+}  // namespace
+
+VoxelizeCall::VoxelizeCall(grpc::CallbackServerContext* context, const ServiceState& state,
+                           std::string job_id)
+    : context_(context), state_(state), job_id_(std::move(job_id)), start_(Clock::now()),
+      token_(TokenFor(*context)) {
+  bool accepted = false;
+  registration_ = state_.calls->Register(token_, &accepted);
+  if (!accepted) {
+    FinishCall(Unavailable("server is draining; retry on another replica"));
+    return;
+  }
+  spdlog::debug("job={} call from {}", job_id_, context_->peer());
+  StartRead(&request_);
+}
+
+void VoxelizeCall::OnReadDone(bool ok) {
+  if (ok) {
+    HandleRequest();
+    return;
+  }
+  // No more messages: the client half-closed, or the call broke (cancelled, deadline).
+  if (context_->IsCancelled() || !token_->Check().ok()) {
+    FinishCall(StoppedStatus("call cancelled during upload"));
+    return;
+  }
+  if (first_chunk_) stage_ms_["upload"] = MsBetween(*first_chunk_, Clock::now());
+  StartJob();
+}
+
+void VoxelizeCall::HandleRequest() {
+  switch (request_.part_case()) {
+    case v1::VoxelizeRequest::kOptions:
+      if (options_) {
+        FinishCall(InvalidArgument("options: sent twice; send exactly one options message, first"));
+        return;
+      }
+      options_ = CopyOptions(request_.options());
+      break;
+    case v1::VoxelizeRequest::kMeshChunk: {
+      if (!options_) {
+        FinishCall(InvalidArgument("options: missing; the first message must carry options"));
+        return;
+      }
+      const std::string& chunk = request_.mesh_chunk();
+      if (chunk.size() > state_.max_upload_bytes - upload_.size()) {
+        FinishCall(ResourceExhausted("mesh_chunk: upload exceeds the server's max_upload_bytes of " +
+                                     std::to_string(state_.max_upload_bytes) + " bytes"));
+        return;
+      }
+      if (!first_chunk_) first_chunk_ = Clock::now();
+      upload_.append(chunk);
+      break;
+    }
+    case v1::VoxelizeRequest::PART_NOT_SET:
+      FinishCall(InvalidArgument("part: a request message must set options or mesh_chunk"));
+      return;
+  }
+  request_.Clear();
+  StartRead(&request_);
+}
+
+void VoxelizeCall::StartJob() {
+  if (!options_) {
+    FinishCall(InvalidArgument("options: missing; the first message must carry options"));
+    return;
+  }
+  StatusOr<ValidatedOptions> options = ValidateOptions(*options_, state_.request_limits);
+  if (!options.ok()) {
+    FinishCall(options.status());
+    return;
+  }
+  label_ = options->label;
+
+  const Clock::time_point decode_start = Clock::now();
+  StatusOr<Mesh> decoded = DecodeUploadedMesh(upload_, state_.mesh_limits);
+  if (!decoded.ok()) {
+    FinishCall(decoded.status());
+    return;
+  }
+  stage_ms_["decode"] = MsBetween(decode_start, Clock::now());
+  StatusOr<Grid> grid = FitRequestGrid(TriangleBounds(decoded.value()), options.value());
+  if (!grid.ok()) {
+    FinishCall(grid.status());
+    return;
+  }
+  if (Status check = token_->Check(); !check.ok()) {
+    FinishCall(check);
+    return;
+  }
+  if (state_.calls->draining()) {
+    FinishCall(Unavailable("server is draining; retry on another replica"));
+    return;
+  }
+  const uint64_t upload_bytes = upload_.size();
+  const uint64_t mesh_bytes = MeshBytes(decoded.value());
+  StatusOr<std::shared_ptr<JobQueue::Ticket>> ticket =
+      state_.queue->Admit(EstimateJobBytes(grid.value(), upload_bytes, mesh_bytes));
+  if (!ticket.ok()) {
+    FinishCall(ticket.status());
+    return;
+  }
+  ticket_ = ticket.value();
+  grid_ = grid.value();
+  std::string().swap(upload_);  // decoded: the bytes are no longer needed
+
+  const Grid& g = grid_;
+  spdlog::info("job={} admitted: label='{}' upload={} B triangles={} grid={}x{}x{} "
+               "estimate={} MiB",
+               job_id_, label_, upload_bytes, decoded->triangles.size(), g.dims.x, g.dims.y,
+               g.dims.z, ticket_->bytes() >> 20);
+
+  PoolJob job;
+  job.job_id = job_id_;
+  job.mesh = std::make_shared<const Mesh>(std::move(decoded).value());
+  job.grid = grid_;
+  job.options = options->engine;
+  job.token = token_;
+  job.ticket = ticket_;
+  job.calls = state_.calls;
+  // Nothing of *this may be touched after this call: the answer can come, and the call end,
+  // on a worker thread before it returns. The call is alive until then: it never finishes
+  // while its job is with the pool.
+  RunOnPool(*state_.pool, std::move(job), [this](StatusOr<gpu::VoxelizeResult> result,
+                                                 double queue_ms) {
+    OnJobDone(std::move(result), queue_ms);
+  });
+}
+
+void VoxelizeCall::OnJobDone(StatusOr<gpu::VoxelizeResult> result, double queue_ms) {
+  stage_ms_["queue"] = queue_ms;
+  if (!result.ok()) {
+    FinishCall(result.status());
+    return;
+  }
+  result_ = std::move(result).value();
+  if (result_.volume.dims() != grid_.dims) {
+    FinishCall(Internal("engine returned a volume of other dims than its grid"));
+    return;
+  }
+  for (const auto& [stage, ms] : result_.stats.stage_ms) stage_ms_[stage] = ms;
+  stage_ms_.erase("total");  // the engine's total; the call's is set with the summary
+  chunker_.emplace(&result_.volume, state_.chunk_bytes);
+
+  const gpu::VoxelizeStats& stats = result_.stats;
+  spdlog::info("job={} voxelized on {}: {} solid voxels, {} groups, {} passes, {:.1f} ms",
+               job_id_, stats.backend, stats.solid_voxels, stats.groups,
+               stats.passes[0] + stats.passes[1] + stats.passes[2],
+               result_.stats.stage_ms.count("total") ? result_.stats.stage_ms.at("total") : 0.0);
+
+  v1::VolumeHeader* header = response_.mutable_header();
+  const glm::uvec3 dims = result_.volume.dims();
+  header->set_nx(dims.x);
+  header->set_ny(dims.y);
+  header->set_nz(dims.z);
+  header->set_job_id(job_id_);
+  header->set_groups(stats.groups);
+  header->set_passes(stats.passes[0] + stats.passes[1] + stats.passes[2]);
+  header->set_triangles(stats.triangles_in);
+  header->set_dropped_triangles(stats.triangles_dropped);
+  header->mutable_origin()->set_x(grid_.origin.x);
+  header->mutable_origin()->set_y(grid_.origin.y);
+  header->mutable_origin()->set_z(grid_.origin.z);
+  header->set_voxel_size(grid_.voxel_size);
+  StartWrite(&response_);  // the last use of *this here: OnWriteDone may already run
+}
+
+void VoxelizeCall::OnWriteDone(bool ok) {
+  if (!ok) {
+    FinishCall(StoppedStatus("the stream to the client broke"));
+    return;
+  }
+  WriteNext();
+}
+
+void VoxelizeCall::WriteNext() {
+  response_.Clear();
+  if (!chunker_->done()) {
+    const Clock::time_point t = Clock::now();
+    RunsChunk chunk = chunker_->Next();
+    v1::VoxelRuns* runs = response_.mutable_runs();
+    runs->set_x_begin(chunk.x_begin);
+    runs->set_x_end(chunk.x_end);
+    runs->mutable_runs()->Add(chunk.runs.begin(), chunk.runs.end());
+    stage_ms_["encode"] += MsBetween(t, Clock::now());
+    StartWrite(&response_);
+    return;
+  }
+  if (!summary_sent_) {
+    summary_sent_ = true;
+    const Clock::time_point t = Clock::now();
+    v1::VolumeSummary* summary = response_.mutable_summary();
+    summary->set_solid_voxels(result_.stats.solid_voxels);
+    summary->set_crc32(VolumeCrc32(result_.volume));
+    stage_ms_["encode"] += MsBetween(t, Clock::now());
+    stage_ms_["total"] = MsBetween(start_, Clock::now());
+    for (const auto& [stage, ms] : stage_ms_) (*summary->mutable_stage_ms())[stage] = ms;
+    StartWrite(&response_);
+    return;
+  }
+  FinishCall(Status::Ok());
+}
+
+void VoxelizeCall::OnCancel() {
+  // Runs concurrently with the other reactions: only atomics are touched. gRPC cancels the call
+  // when its deadline passes too; remembering which keeps the outcome DEADLINE_EXCEEDED even
+  // though the token then also says cancelled.
+  if (std::chrono::system_clock::now() + std::chrono::milliseconds(5) >= context_->deadline())
+    deadline_passed_.store(true);
+  token_->Cancel();
+}
+
+void VoxelizeCall::OnDone() { delete this; }
+
+Status VoxelizeCall::StoppedStatus(const std::string& what) const {
+  Status why = token_->Check();
+  if (!why.ok()) return Status(why.code(), what + ": " + why.message());
+  return Cancelled(what);
+}
+
+void VoxelizeCall::FinishCall(const Status& given) {
+  const Status status = given.code() == StatusCode::kCancelled && deadline_passed_.load()
+                            ? DeadlineExceeded("deadline passed: " + given.message())
+                            : given;
+  const grpc::Status grpc_status = client::ToGrpcStatus(status);
+  state_.outcomes->Count(grpc_status.error_code());
+  const double ms = MsBetween(start_, Clock::now());
+  if (status.ok()) {
+    spdlog::info("job={} finished OK in {:.1f} ms", job_id_, ms);
+  } else if (status.code() == StatusCode::kInternal) {
+    spdlog::error("job={} failed after {:.1f} ms: {}", job_id_, ms, status.ToString());
+  } else {
+    spdlog::info("job={} ended after {:.1f} ms: {}", job_id_, ms, status.ToString());
+  }
+  Finish(grpc_status);
+}
+
+}  // namespace voxel::server

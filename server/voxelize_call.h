@@ -1,0 +1,92 @@
+// One Voxelize call, as a gRPC callback reactor: read options and mesh chunks, validate and
+// decode on half-close, admit, run on a pool worker, stream header, runs..., summary.
+//
+// Lifecycle and threads:
+//  - Created by the service on a gRPC thread; deletes itself in OnDone, which gRPC calls only
+//    after Finish. Finish is never called while a job is with the pool, so the pool's answer
+//    (on a worker thread) always finds the call alive; the answer comes exactly once, also when
+//    the pool drops the job unrun (pool_job.h).
+//  - One operation in flight at a time: one read while uploading, then one write while
+//    streaming, each next one started from the previous one's completion. So the phases never
+//    overlap and need no lock; only OnCancel runs concurrently, and it touches only atomics (the
+//    cancel token, deadline_passed_).
+//  - The volume is encoded a piece at a time as writes complete (volume_chunker.h): a slow
+//    client holds its volume and one message, never a worker.
+//  - Client cancellation and the deadline cancel the token, which stops a queued job before it
+//    runs and a running one between passes; the worker is then free for the next job.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <grpcpp/grpcpp.h>
+
+#include "common/grid.h"
+#include "gpu/voxelizer.h"
+#include "server/call_registry.h"
+#include "server/job_queue.h"
+#include "server/request_validation.h"
+#include "server/service_state.h"
+#include "server/volume_chunker.h"
+#include "voxelizer/v1/voxelizer.grpc.pb.h"
+
+namespace voxel::server {
+
+class VoxelizeCall final
+    : public grpc::ServerBidiReactor<voxelizer::v1::VoxelizeRequest,
+                                     voxelizer::v1::VoxelizeResponse> {
+ public:
+  VoxelizeCall(grpc::CallbackServerContext* context, const ServiceState& state,
+               std::string job_id);
+
+  void OnReadDone(bool ok) override;
+  void OnWriteDone(bool ok) override;
+  void OnCancel() override;
+  void OnDone() override;
+
+ private:
+  using Clock = std::chrono::steady_clock;
+
+  ~VoxelizeCall() override = default;  // only OnDone deletes
+  void HandleRequest();  // one message read
+  void StartJob();       // half-close: validate, decode, admit, hand to the pool
+  // The pool's answer, on a worker thread (or inline when the pool refuses the job).
+  void OnJobDone(StatusOr<gpu::VoxelizeResult> result, double queue_ms);
+  void WriteNext();      // the next runs piece, the summary, or Finish
+  // Logs, counts and finishes the call; touches nothing of *this afterwards.
+  void FinishCall(const Status& status);
+  // The status for a stream that broke or a job that stopped early: the token's reason
+  // (deadline or cancellation) when it has one.
+  Status StoppedStatus(const std::string& what) const;
+
+  grpc::CallbackServerContext* const context_;
+  const ServiceState state_;
+  const std::string job_id_;
+  const Clock::time_point start_;
+  const std::shared_ptr<gpu::CancelToken> token_;  // the deadline; cancelled by OnCancel
+  CallRegistry::Registration registration_;
+  std::atomic<bool> deadline_passed_{false};  // set by OnCancel
+
+  // Upload.
+  voxelizer::v1::VoxelizeRequest request_;
+  std::optional<RequestOptions> options_;
+  std::string label_;
+  std::string upload_;
+  std::optional<Clock::time_point> first_chunk_;
+
+  // Job and stream.
+  Grid grid_;
+  std::shared_ptr<JobQueue::Ticket> ticket_;  // memory stays reserved while streaming
+  std::map<std::string, double> stage_ms_;
+  gpu::VoxelizeResult result_;
+  std::optional<VolumeChunker> chunker_;
+  bool summary_sent_ = false;
+  voxelizer::v1::VoxelizeResponse response_;  // the one write in flight
+};
+
+}  // namespace voxel::server

@@ -1,0 +1,78 @@
+#include "server/volume_chunker.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "common/rle.h"
+
+namespace voxel::server {
+namespace {
+
+BitVolume RandomVolume(glm::uvec3 dims, double density, uint32_t seed) {
+  BitVolume v(dims);
+  std::mt19937 rng(seed);
+  std::bernoulli_distribution solid(density);
+  for (uint32_t x = 0; x < dims.x; ++x)
+    for (uint32_t z = 0; z < dims.z; ++z)
+      for (uint32_t y = 0; y < dims.y; ++y)
+        if (solid(rng)) v.Set(x, y, z);
+  return v;
+}
+
+// Reassembles the pieces as a client would and checks the wire rules on the way.
+BitVolume Reassemble(const BitVolume& source, size_t max_bytes, size_t* pieces) {
+  BitVolume out(source.dims());
+  VolumeChunker chunker(&source, max_bytes);
+  uint32_t next = 0;
+  *pieces = 0;
+  while (!chunker.done()) {
+    RunsChunk chunk = chunker.Next();
+    ++*pieces;
+    EXPECT_EQ(chunk.x_begin, next);
+    EXPECT_LT(chunk.x_begin, chunk.x_end);
+    size_t bytes = 0;
+    for (uint32_t r : chunk.runs) bytes += VarintBytes(r);
+    if (chunk.x_end - chunk.x_begin > 1) {
+      EXPECT_LE(bytes, max_bytes);
+    }
+    EXPECT_EQ(chunk.runs, EncodeRuns(source, chunk.x_begin, chunk.x_end))
+        << "[" << chunk.x_begin << ", " << chunk.x_end << ")";
+    Status s = DecodeRuns(chunk.runs.data(), chunk.runs.size(), chunk.x_begin, chunk.x_end, &out);
+    EXPECT_TRUE(s.ok()) << s.ToString();
+    next = chunk.x_end;
+  }
+  EXPECT_EQ(next, source.dims().x);
+  return out;
+}
+
+TEST(VolumeChunkerTest, PiecesCoverWholeSlabsAndDecodeToTheVolume) {
+  for (double density : {0.0, 0.02, 0.5, 0.98, 1.0}) {
+    const BitVolume v = RandomVolume({23, 70, 9}, density, 3);
+    for (size_t max_bytes : {size_t(1), size_t(64), size_t(700), size_t(1) << 20}) {
+      size_t pieces = 0;
+      EXPECT_TRUE(Reassemble(v, max_bytes, &pieces) == v) << density << " " << max_bytes;
+      if (max_bytes == 1) {
+        EXPECT_EQ(pieces, 23u);  // never less than one slab per piece
+      }
+      if (max_bytes == (size_t(1) << 20)) {
+        EXPECT_EQ(pieces, 1u);
+      }
+    }
+  }
+}
+
+TEST(VolumeChunkerTest, JoinsRunsAcrossSlabSeams) {
+  std::vector<uint32_t> into = {0, 5};   // ends solid
+  AppendSlabRuns({0, 3, 2}, &into);      // starts solid
+  EXPECT_EQ(into, (std::vector<uint32_t>{0, 8, 2}));
+  into = {4};                            // ends empty
+  AppendSlabRuns({1, 2}, &into);
+  EXPECT_EQ(into, (std::vector<uint32_t>{5, 2}));
+  into = {4, 1};
+  AppendSlabRuns({4294967295u, 0, 3}, &into);  // a split long run stays split correctly
+  EXPECT_EQ(into, (std::vector<uint32_t>{4, 1, 4294967295u, 0, 3}));
+}
+
+}  // namespace
+}  // namespace voxel::server
