@@ -6,7 +6,7 @@ add_library(voxel_client_io STATIC
 target_link_libraries(voxel_client_io PUBLIC voxel_common)
 
 add_executable(voxelize voxelize_main.cc)
-target_link_libraries(voxelize PRIVATE voxel_client_io voxel_engine)
+target_link_libraries(voxelize PRIVATE voxel_client_io voxel_client voxel_engine)
 
 # The one gRPC <-> voxel status mapping; its own target so the server can link it alone.
 add_library(voxel_grpc_status STATIC grpc_status.cc)

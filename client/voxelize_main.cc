@@ -15,8 +15,15 @@
 #include <string_view>
 #include <vector>
 
+#include <fstream>
+#include <iterator>
+
+#include <grpcpp/grpcpp.h>
+
 #include "client/binvox_writer.h"
 #include "client/mesh_loading.h"
+#include "client/voxelizer_client.h"
+#include "common/draco_encoding.h"
 #include "common/grid.h"
 #include "common/mesh.h"
 #include "common/status.h"
@@ -32,11 +39,15 @@ constexpr int kExitError = 1;
 constexpr int kExitUsage = 2;
 
 constexpr char kUsage[] =
-    R"(usage: voxelize --local IN -o OUT.binvox (-r N | --voxel-size S) [options]
+    R"(usage: voxelize IN -o OUT.binvox (-r N | --voxel-size S) (--server TARGET | --local) [options]
 
 Voxelizes the triangle mesh IN (.obj or .drc) into a solid binvox volume.
 
-  --local IN          voxelize IN on this machine (server mode comes later)
+  --server TARGET     send the job to a voxelizer-server: gRPC target syntax, e.g.
+                      localhost:50051 or dns:///voxelizer:50051 (meshes are uploaded as
+                      Draco with exact float positions; .drc files as they are)
+  --local             run the engine in this process instead (the default without --server;
+                      "--local IN" also works)
   -o, --output OUT    output file; must end in .binvox (the grid is made cubic)
   -r, --resolution N  voxels along the longest side of the mesh's box (1..4096)
   --voxel-size S      edge of one voxel in mesh units, instead of -r
@@ -70,6 +81,7 @@ struct Config {
   gpu::VoxelizeOptions options;
   gpu::BackendKind backend = gpu::BackendKind::kAuto;
   std::string egl_device = "auto";
+  std::string server;  // gRPC target; empty: run locally
   bool stats = false;
   bool help = false;
 };
@@ -131,9 +143,12 @@ std::optional<UsageError> ParseFlags(int argc, char** argv, Config* config) {
       config->help = true;
       return std::nullopt;
     } else if (flag == "--local") {
+      if (!takes_no_value()) return bad("takes no value");
+      config->server.clear();
+    } else if (flag == "--server") {
       auto v = value();
-      if (!v) return bad("needs an input mesh file");
-      config->input = *v;
+      if (!v || v->empty()) return bad("needs a gRPC target such as localhost:50051");
+      config->server = *v;
     } else if (flag == "-o" || flag == "--output") {
       auto v = value();
       if (!v) return bad("needs an output file");
@@ -190,13 +205,15 @@ std::optional<UsageError> ParseFlags(int argc, char** argv, Config* config) {
     } else if (flag == "--stats") {
       if (!takes_no_value()) return bad("takes no value");
       config->stats = true;
-    } else {
+    } else if (flag.size() > 1 && flag[0] == '-') {
       return UsageError{"unknown argument '" + std::string(argv[i]) + "'"};
+    } else {
+      if (!config->input.empty()) return UsageError{"one input mesh only (got a second: '" + flag + "')"};
+      config->input = flag;
     }
   }
 
-  if (config->input.empty())
-    return UsageError{"only --local IN is available for now; server mode comes later"};
+  if (config->input.empty()) return UsageError{"an input mesh file is required"};
   if (config->output.empty()) return UsageError{"-o OUT.binvox is required"};
   if (!EndsWith(config->output, ".binvox"))
     return UsageError{"-o: the output must be a .binvox file"};
@@ -222,16 +239,19 @@ std::string JsonString(const std::string& s) {
   return out + "\"";
 }
 
+// passes_total >= 0 (a remote job, whose header gives only the total): "passes" is [total].
 void PrintStats(const gpu::VoxelizeStats& s, const Grid& grid,
-                const std::vector<std::pair<std::string, double>>& client_ms) {
+                const std::vector<std::pair<std::string, double>>& client_ms,
+                int64_t passes_total = -1) {
   std::string json = "{";
   json += "\"triangles\":" + std::to_string(s.triangles_in);
   json += ",\"dropped\":" + std::to_string(s.triangles_dropped);
-  json += ",\"components\":" + std::to_string(s.components);
+  if (passes_total < 0) json += ",\"components\":" + std::to_string(s.components);
   json += ",\"groups\":" + std::to_string(s.groups);
-  json += ",\"open_groups\":" + std::to_string(s.open_groups);
-  json += ",\"passes\":[" + std::to_string(s.passes[0]) + "," + std::to_string(s.passes[1]) + "," +
-          std::to_string(s.passes[2]) + "]";
+  if (passes_total < 0) json += ",\"open_groups\":" + std::to_string(s.open_groups);
+  json += passes_total >= 0 ? ",\"passes\":[" + std::to_string(passes_total) + "]"
+                            : ",\"passes\":[" + std::to_string(s.passes[0]) + "," +
+                                  std::to_string(s.passes[1]) + "," + std::to_string(s.passes[2]) + "]";
   json += ",\"dims\":[" + std::to_string(grid.dims.x) + "," + std::to_string(grid.dims.y) + "," +
           std::to_string(grid.dims.z) + "]";
   json += ",\"solid_voxels\":" + std::to_string(s.solid_voxels);
@@ -262,7 +282,70 @@ extern "C" void OnInterrupt(int) {
   std::signal(SIGINT, SIG_DFL);
 }
 
+namespace v1 = ::voxelizer::v1;
+
+v1::VoxelizeOptions ToWireOptions(const Config& config) {
+  v1::VoxelizeOptions o;
+  o.set_resolution(config.resolution);
+  o.set_voxel_size(config.voxel_size);
+  o.set_padding(config.padding);
+  o.set_cubic(true);  // binvox, the only output for now, has one size for all axes
+  o.set_disable_batching(!config.options.batching);
+  switch (config.options.mode) {
+    case gpu::Mode::kSolid: o.set_mode(v1::MODE_SOLID); break;
+    case gpu::Mode::kSurface: o.set_mode(v1::MODE_SURFACE); break;
+    case gpu::Mode::kSolidAndSurface: o.set_mode(v1::MODE_SOLID_AND_SURFACE); break;
+  }
+  switch (config.options.method) {
+    case gpu::Method::kGrouped: o.set_method(v1::METHOD_GROUPED); break;
+    case gpu::Method::kTraditional: o.set_method(v1::METHOD_TRADITIONAL); break;
+    case gpu::Method::kAxisX: o.set_method(v1::METHOD_AXIS_X); break;
+    case gpu::Method::kAxisY: o.set_method(v1::METHOD_AXIS_Y); break;
+    case gpu::Method::kAxisZ: o.set_method(v1::METHOD_AXIS_Z); break;
+  }
+  o.set_vote(config.options.vote == gpu::Vote::kPlain ? v1::VOTE_PLAIN : v1::VOTE_LEAK_AWARE);
+  o.set_grouping(config.options.grouping == gpu::Grouping::kComponents ? v1::GROUPING_COMPONENTS
+                                                                       : v1::GROUPING_ADAPTIVE);
+  o.set_label(config.input);
+  return o;
+}
+
+// .drc files go as they are; anything else is loaded and encoded without quantization.
+StatusOr<std::string> UploadBytes(const std::string& path) {
+  if (EndsWith(path, ".drc") || EndsWith(path, ".DRC")) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return NotFound(path + ": cannot open");
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }
+  ASSIGN_OR_RETURN(const Mesh mesh, LoadMesh(path));
+  return EncodeDracoMesh(mesh);
+}
+
+Status RunRemote(const Config& config) {
+  auto start = std::chrono::steady_clock::now();
+  ASSIGN_OR_RETURN(const std::string bytes, UploadBytes(config.input));
+  const double load_ms = MsSince(start);
+  VoxelizerClient client(grpc::CreateChannel(config.server, grpc::InsecureChannelCredentials()));
+  ASSIGN_OR_RETURN(RemoteResult result, client.Voxelize(bytes, ToWireOptions(config)));
+  start = std::chrono::steady_clock::now();
+  RETURN_IF_ERROR(WriteBinvox(config.output, result.volume, result.grid));
+  const double write_ms = MsSince(start);
+  if (config.stats) {
+    gpu::VoxelizeStats stats;
+    stats.triangles_in = result.header.triangles();
+    stats.triangles_dropped = result.header.dropped_triangles();
+    stats.groups = result.header.groups();
+    stats.solid_voxels = result.summary.solid_voxels();
+    stats.backend = "server " + config.server + " (job " + result.header.job_id() + ")";
+    for (const auto& [stage, ms] : result.summary.stage_ms()) stats.stage_ms[stage] = ms;
+    PrintStats(stats, result.grid, {{"load", load_ms}, {"write", write_ms}},
+               int64_t(result.header.passes()));
+  }
+  return Status::Ok();
+}
+
 Status Run(const Config& config) {
+  if (!config.server.empty()) return RunRemote(config);
   auto start = std::chrono::steady_clock::now();
   ASSIGN_OR_RETURN(const Mesh mesh, LoadMesh(config.input));
   const double load_ms = MsSince(start);

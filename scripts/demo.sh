@@ -1,10 +1,18 @@
 #!/usr/bin/env bash
-# The main job: installs, builds, voxelizes the bundled mesh data/spot.obj and writes
-# out/spot.binvox. (Through the gRPC server once the service lands; in-process until then.)
+# The main job: installs, builds, starts voxelizer-server on localhost, voxelizes the bundled
+# mesh data/spot.obj (Spot the cow, public domain) through it, writes out/spot.binvox, stops
+# the server.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 bash scripts/build.sh
 mkdir -p out
-./build/client/voxelize --local data/spot.obj -o out/spot.binvox -r 256 --stats
-echo "wrote $(pwd)/out/spot.binvox"
+port_file=$(mktemp)
+./build/server/voxelizer-server --listen 127.0.0.1:0 --port-file "$port_file" --log-level warn &
+server=$!
+trap 'kill -TERM $server 2>/dev/null || true; wait $server 2>/dev/null || true; rm -f "$port_file"' EXIT
+for _ in $(seq 100); do [ -s "$port_file" ] && break; sleep 0.1; done
+[ -s "$port_file" ] || { echo "demo: the server did not start" >&2; exit 1; }
+port=$(cat "$port_file")
+./build/client/voxelize data/spot.obj -o out/spot.binvox -r 256 --server "127.0.0.1:$port" --stats
+echo "wrote $(pwd)/out/spot.binvox (voxelized by voxelizer-server on 127.0.0.1:$port)"

@@ -84,3 +84,9 @@ target_compile_definitions(server_tests PRIVATE
   VOXELIZER_SERVER_BINARY="$<TARGET_FILE:voxelizer-server>")
 add_dependencies(server_tests voxelizer-server)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)
+
+# The command-line client against a real server process.
+add_test(NAME CliServerEndToEnd
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_server_e2e_test.sh ${CMAKE_BINARY_DIR}
+                 ${CMAKE_SOURCE_DIR}/tests/data)
+set_tests_properties(CliServerEndToEnd PROPERTIES TIMEOUT 120)
