@@ -41,6 +41,15 @@ GlSliceBackend::GlSliceBackend(std::unique_ptr<EglContext> context) : context_(s
 GlSliceBackend::~GlSliceBackend() = default;
 
 Status GlSliceBackend::Init() {
+  // The exactness argument (grid_space.h) needs the rasterizer's subpixel grid to contain our
+  // 1/256 snapping grid, and a full bit range needs eight colour attachments.
+  GLint subpixel_bits = 0, attachments = 0;
+  glGetIntegerv(GL_SUBPIXEL_BITS, &subpixel_bits);
+  glGetIntegerv(GL_MAX_COLOR_ATTACHMENTS, &attachments);
+  if (subpixel_bits < kGlSubpixelBits || attachments < GLint(kAttachments))
+    return Unavailable("GL: " + context_->renderer() + " has " + std::to_string(subpixel_bits) +
+                       " subpixel bits and " + std::to_string(attachments) +
+                       " colour attachments; the slicemap needs 8 and 8");
   for (uint32_t a = 0; a < kAttachments; ++a) {
     const std::string count = "#version 450 core\n#define ATTACHMENTS " + std::to_string(a + 1) + "\n";
     ASSIGN_OR_RETURN(programs_[a], LinkProgram(kSlicemapVertexShader, count + kSlicemapFragmentShader));

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/common/random_volume.h"
+
 namespace voxel {
 namespace {
 
@@ -15,14 +17,7 @@ uint64_t Index(const glm::uvec3& d, uint32_t x, uint32_t y, uint32_t z) {
 }
 
 BitVolume Random(glm::uvec3 dims, uint32_t seed, double density) {
-  BitVolume v(dims);
-  std::mt19937 rng(seed);
-  std::bernoulli_distribution bit(density);
-  for (uint32_t x = 0; x < dims.x; ++x)
-    for (uint32_t z = 0; z < dims.z; ++z)
-      for (uint32_t y = 0; y < dims.y; ++y)
-        if (bit(rng)) v.Set(x, y, z);
-  return v;
+  return testing::RandomVolume(dims, seed, density);
 }
 
 TEST(BitVolumeTest, StartsEmptyAndSetGetRoundTrips) {

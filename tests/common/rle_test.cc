@@ -6,6 +6,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "tests/common/random_volume.h"
 #include <zlib.h>
 
 #include "common/rle_internal.h"
@@ -16,14 +18,7 @@ namespace {
 constexpr uint32_t kMax = std::numeric_limits<uint32_t>::max();
 
 BitVolume Random(glm::uvec3 dims, uint32_t seed, double density) {
-  BitVolume v(dims);
-  std::mt19937 rng(seed);
-  std::bernoulli_distribution bit(density);
-  for (uint32_t x = 0; x < dims.x; ++x)
-    for (uint32_t z = 0; z < dims.z; ++z)
-      for (uint32_t y = 0; y < dims.y; ++y)
-        if (bit(rng)) v.Set(x, y, z);
-  return v;
+  return testing::RandomVolume(dims, seed, density);
 }
 
 // Long runs crossing words and rows: a random walk that flips rarely.
@@ -71,7 +66,7 @@ TEST(RleTest, RoundTripsRandomVolumesOfOddDims) {
   uint32_t seed = 1;
   for (const glm::uvec3& d : kDims) {
     for (double density : {0.05, 0.5, 0.95}) {
-      SCOPED_TRACE(testing::Message() << d.x << "x" << d.y << "x" << d.z << " p=" << density);
+      SCOPED_TRACE(::testing::Message() << d.x << "x" << d.y << "x" << d.z << " p=" << density);
       const BitVolume v = Random(d, seed++, density);
       const std::vector<uint32_t> runs = EncodeRuns(v, 0, d.x);
       EXPECT_EQ(runs, NaiveRuns(v, 0, d.x));
@@ -85,7 +80,7 @@ TEST(RleTest, RoundTripsRandomVolumesOfOddDims) {
 TEST(RleTest, RoundTripsLongRunsAcrossWordsAndRows) {
   uint32_t seed = 100;
   for (const glm::uvec3& d : kDims) {
-    SCOPED_TRACE(testing::Message() << d.x << "x" << d.y << "x" << d.z);
+    SCOPED_TRACE(::testing::Message() << d.x << "x" << d.y << "x" << d.z);
     const BitVolume v = Blocky(d, seed++);
     const std::vector<uint32_t> runs = EncodeRuns(v, 0, d.x);
     EXPECT_EQ(runs, NaiveRuns(v, 0, d.x));
@@ -100,7 +95,7 @@ TEST(RleTest, SlabRangesInChunksReassembleTheVolume) {
   for (const glm::uvec3& d : kDims) {
     const BitVolume v = Random(d, seed++, 0.3);
     for (uint32_t chunk : {1u, 2u, 5u, d.x}) {
-      SCOPED_TRACE(testing::Message() << d.x << "x" << d.y << "x" << d.z << " chunk " << chunk);
+      SCOPED_TRACE(::testing::Message() << d.x << "x" << d.y << "x" << d.z << " chunk " << chunk);
       BitVolume out = Random(d, seed++, 0.5);
       for (uint32_t x = 0; x < d.x; x += chunk) {
         const uint32_t x_end = std::min(d.x, x + chunk);
@@ -141,7 +136,7 @@ TEST(RleTest, RangeStartingSolidHasZeroFirstRun) {
 
 TEST(RleTest, EmptyAndSolidVolumesAreOneRun) {
   for (const glm::uvec3& d : kDims) {
-    SCOPED_TRACE(testing::Message() << d.x << "x" << d.y << "x" << d.z);
+    SCOPED_TRACE(::testing::Message() << d.x << "x" << d.y << "x" << d.z);
     const uint32_t total = uint32_t(Voxels(d, 0, d.x));
     BitVolume empty(d);
     EXPECT_EQ(EncodeRuns(empty, 0, d.x), std::vector<uint32_t>{total});
@@ -312,7 +307,7 @@ TEST(VolumeCrc32Test, EqualsZlibCrcOfPackBits) {
   uint32_t seed = 11;
   for (const glm::uvec3& d : dims) {
     for (double density : {0.0, 0.5, 1.0}) {
-      SCOPED_TRACE(testing::Message() << d.x << "x" << d.y << "x" << d.z << " p=" << density);
+      SCOPED_TRACE(::testing::Message() << d.x << "x" << d.y << "x" << d.z << " p=" << density);
       const BitVolume v = Random(d, seed++, density);
       EXPECT_EQ(VolumeCrc32(v), ZlibCrcOfPackBits(v));
     }

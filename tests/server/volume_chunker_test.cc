@@ -4,20 +4,15 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/common/random_volume.h"
+
 #include "common/rle.h"
 
 namespace voxel::server {
 namespace {
 
 BitVolume RandomVolume(glm::uvec3 dims, double density, uint32_t seed) {
-  BitVolume v(dims);
-  std::mt19937 rng(seed);
-  std::bernoulli_distribution solid(density);
-  for (uint32_t x = 0; x < dims.x; ++x)
-    for (uint32_t z = 0; z < dims.z; ++z)
-      for (uint32_t y = 0; y < dims.y; ++y)
-        if (solid(rng)) v.Set(x, y, z);
-  return v;
+  return testing::RandomVolume(dims, seed, density);
 }
 
 // Reassembles the pieces as a client would and checks the wire rules on the way.
