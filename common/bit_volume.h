@@ -11,6 +11,8 @@
 
 #include <glm/vec3.hpp>
 
+#include "common/huge_page_allocator.h"
+
 namespace voxel {
 
 class BitVolume {
@@ -55,7 +57,7 @@ class BitVolume {
  private:
   glm::uvec3 dims_{0};
   size_t row_words_ = 0;
-  std::vector<uint64_t> words_;
+  std::vector<uint64_t, HugePageAllocator<uint64_t>> words_;
 };
 
 }  // namespace voxel

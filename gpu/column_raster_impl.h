@@ -18,12 +18,12 @@ inline bool EdgeOwnsTies(int64_t dx, int64_t dy) { return dy < 0 || (dy == 0 && 
 template <typename Vec, typename Fn>
 void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn) {
   const auto frame = AxisFrame(axis);
-  const double scale = std::ldexp(1.0, subpixel_bits);
+  const double scale = double(int64_t(1) << subpixel_bits);
   int64_t U[3], V[3];
   double W[3];
   for (int c = 0; c < 3; ++c) {
-    U[c] = SnapToSubpixel(double(p[c][frame[0]]), subpixel_bits);
-    V[c] = SnapToSubpixel(double(p[c][frame[1]]), subpixel_bits);
+    U[c] = SnapToSubpixel(double(p[c][frame[0]]), scale);
+    V[c] = SnapToSubpixel(double(p[c][frame[1]]), scale);
     W[c] = double(p[c][frame[2]]);
   }
   // Depth comes from the unsnapped plane, so snapping moves only which columns a triangle

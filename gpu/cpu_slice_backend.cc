@@ -106,10 +106,18 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutp
   const glm::uvec3 dims = grid_.dims;
   const uint32_t nu = dims[frame[0]], nv = dims[frame[1]], n = dims[frame[2]];
   const bool split = out.entries != nullptr;
-  diff_.Clear();
+  // Toggles go straight into zeroed outputs; otherwise into scratch that is ORed in at the end.
+  BitVolume& diff_all = out.outputs_zero ? *out.parity : diff_;
+  BitVolume* diff_back = nullptr;
+  if (!out.outputs_zero) diff_.Clear();
   if (split) {
-    if (diff_entries_.dims() != dims) diff_entries_ = BitVolume(dims);
-    diff_entries_.Clear();
+    if (out.outputs_zero) {
+      diff_back = out.entries;
+    } else {
+      if (diff_entries_.dims() != dims) diff_entries_ = BitVolume(dims);
+      diff_entries_.Clear();
+      diff_back = &diff_entries_;
+    }
   }
   for (uint32_t g : pass.groups) {
     const Group& group = mesh_->groups[g];
@@ -131,7 +139,7 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutp
           if (!covered) return;
           const bool to_entries = split && !hit.front;
           BitVolume* odd_columns = to_entries ? out.odd_entries : out.odd;
-          BitVolume& diff = to_entries ? diff_entries_ : diff_;
+          BitVolume& diff = to_entries ? *diff_back : diff_all;
           if (pass.open && odd_columns) {
             const glm::uvec3 c = FromFrame(axis, hit.i, hit.j, 0);
             const uint32_t row = axis == 0 ? c.z : c.x;
@@ -162,11 +170,11 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutp
     });
   }
   if (draws) ++*draws;  // one "draw" per pass: the CPU needs no bit ranges or tiles
-  PrefixXor(axis, &diff_, threads_);
-  out.parity->OrWith(diff_);
+  PrefixXor(axis, &diff_all, threads_);
+  if (!out.outputs_zero) out.parity->OrWith(diff_);
   if (split) {
-    PrefixXor(axis, &diff_entries_, threads_);
-    out.entries->OrWith(diff_entries_);
+    PrefixXor(axis, diff_back, threads_);
+    if (!out.outputs_zero) out.entries->OrWith(diff_entries_);
   }
   return Status::Ok();
 }

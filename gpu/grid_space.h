@@ -22,10 +22,9 @@ namespace voxel::gpu {
 inline constexpr int kGlSubpixelBits = 8;
 inline constexpr int kExactSubpixelBits = 16;  // 4096 * 2^16 keeps edge products in int64
 
-// Round half up, the same in C++ (double) and GLSL (float, exact for |x| < 2^23).
-inline int64_t SnapToSubpixel(double x, int bits) {
-  return int64_t(std::floor(std::ldexp(x, bits) + 0.5));
-}
+// Round half up, the same in C++ (double) and GLSL (float, exact for |x| < 2^23). `scale` is
+// 2^bits; multiplying by a power of two is exact (and much cheaper than ldexp on this hot path).
+inline int64_t SnapToSubpixel(double x, double scale) { return int64_t(std::floor(x * scale + 0.5)); }
 
 // Along axis a the projection plane is (u, v) and the depth is w: a cyclic permutation, so
 // X -> (y, z, x), Y -> (z, x, y), Z -> (x, y, z).

@@ -35,6 +35,9 @@ struct PassOutput {
   BitVolume* odd = nullptr;
   BitVolume* entries = nullptr;
   BitVolume* odd_entries = nullptr;
+  // The caller guarantees parity and entries are all zero: a backend may build the result in
+  // place instead of in scratch memory that it then ORs in (saves passes over the volume).
+  bool outputs_zero = false;
 };
 
 // One bit per column of axis `axis`, stored as a BitVolume of dims {rows, bits, 1} laid out so

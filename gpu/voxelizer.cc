@@ -90,10 +90,13 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
     const Clock::time_point draw_start = Clock::now();
     for (int axis : axes) {
       votes[axis].Reset(grid.dims);
+      bool solid_is_zero = true;  // until the first pass lands in it
       for (uint32_t p = 0; p < plan.passes.size(); ++p) {
         if (!leak_aware || !plan.passes[p].open) {
           PassOutput out;
           out.parity = &votes[axis].solid;
+          out.outputs_zero = solid_is_zero;
+          solid_is_zero = false;
           RETURN_IF_ERROR(backend_->RenderPass(axis, p, out, &stats.passes[axis], cancel));
           continue;
         }
@@ -101,9 +104,10 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
         exits.Clear();
         entries.Clear();
         BitVolume odd_exits = MakeColumnMask(axis, grid), odd_entries = MakeColumnMask(axis, grid);
-        const PassOutput out{&exits, &odd_exits, &entries, &odd_entries};
+        const PassOutput out{&exits, &odd_exits, &entries, &odd_entries, /*outputs_zero=*/true};
         RETURN_IF_ERROR(backend_->RenderPass(axis, p, out, &stats.passes[axis], cancel));
         AccumulateOpenPass(axis, exits, entries, odd_exits, odd_entries, &votes[axis]);
+        solid_is_zero = false;
       }
     }
     const double readback_ms = backend_->TakeReadbackMs();
