@@ -29,8 +29,7 @@ void KeepLargeAllocationsMapped() {
 StatusOr<std::unique_ptr<SliceBackend>> CreateBackend(const BackendOptions& options) {
   KeepLargeAllocationsMapped();
   // kAuto with the default device takes GL on hardware only: on a software-only EGL device
-  // (llvmpipe) the CPU backend measured 1.75 to 3 times faster on the open bun_zipper
-  // (docs/benchmarks.md).
+  // (llvmpipe) the CPU backend measured 2 to 4 times faster (docs/benchmarks.md).
   const bool auto_device = options.egl_device == "auto";
   const std::string device =
       options.kind == BackendKind::kAuto && auto_device ? "hardware" : options.egl_device;
