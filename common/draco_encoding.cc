@@ -8,8 +8,7 @@
 
 namespace voxel {
 
-StatusOr<std::string> EncodeDracoMesh(const Mesh& mesh, int quantization_bits) {
-  if (mesh.triangles.empty()) return InvalidArgument("mesh: no triangle to encode");
+StatusOr<std::string> EncodeDracoMesh(const Mesh& mesh, const DracoEncodeOptions& options) {
   draco::TriangleSoupMeshBuilder builder;
   builder.Start(int(mesh.triangles.size()));
   const int position = builder.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
@@ -23,8 +22,10 @@ StatusOr<std::string> EncodeDracoMesh(const Mesh& mesh, int quantization_bits) {
   std::unique_ptr<draco::Mesh> soup = builder.Finalize();
   if (!soup) return Internal("draco: could not build the mesh");
   draco::Encoder encoder;
-  if (quantization_bits > 0)
-    encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, quantization_bits);
+  encoder.SetSpeedOptions(options.speed, options.speed);
+  if (options.sequential) encoder.SetEncodingMethod(draco::MESH_SEQUENTIAL_ENCODING);
+  if (options.quantization_bits > 0)
+    encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, options.quantization_bits);
   draco::EncoderBuffer buffer;
   const draco::Status status = encoder.EncodeMeshToBuffer(*soup, &buffer);
   if (!status.ok()) return Internal(std::string("draco: encoding failed: ") + status.error_msg());

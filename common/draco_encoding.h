@@ -10,8 +10,14 @@
 
 namespace voxel {
 
-// quantization_bits 0: float positions, exact. INVALID_ARGUMENT for a mesh with no triangle
-// or an index out of range; INTERNAL if Draco refuses.
-StatusOr<std::string> EncodeDracoMesh(const Mesh& mesh, int quantization_bits = 0);
+struct DracoEncodeOptions {
+  bool sequential = false;    // MESH_SEQUENTIAL_ENCODING instead of Edgebreaker
+  int quantization_bits = 0;  // 0: float positions, exact
+  int speed = 5;              // Draco's encode/decode speed option, 0 (smallest) .. 10 (fastest)
+};
+
+// INVALID_ARGUMENT for an index out of range; INTERNAL if Draco refuses. A mesh without
+// triangles encodes (its receiver decides whether that is an error).
+StatusOr<std::string> EncodeDracoMesh(const Mesh& mesh, const DracoEncodeOptions& options = {});
 
 }  // namespace voxel

@@ -44,7 +44,6 @@ struct PassOutput {
 // that the engine can merge it with (x, z) rows of y bits: X -> rows z, bits y; Y -> rows x,
 // bits z; Z -> rows x, bits y.
 BitVolume MakeColumnMask(int axis, const Grid& grid);
-bool ColumnMaskBit(const BitVolume& mask, int axis, uint32_t x, uint32_t y, uint32_t z);
 
 class SliceBackend {
  public:

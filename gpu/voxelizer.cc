@@ -34,12 +34,6 @@ BitVolume MakeColumnMask(int axis, const Grid& grid) {
   return BitVolume({d.x, d.y, 1});
 }
 
-bool ColumnMaskBit(const BitVolume& mask, int axis, uint32_t x, uint32_t y, uint32_t z) {
-  if (axis == 0) return mask.Get(z, y, 0);
-  if (axis == 1) return mask.Get(x, z, 0);
-  return mask.Get(x, y, 0);
-}
-
 struct Voxelizer::Workspace {
   std::array<AxisVotes, 3> votes;
   BitVolume exits, entries;

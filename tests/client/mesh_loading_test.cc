@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "common/draco_decoding.h"
+#include "tests/common/draco_test_util.h"
 #include "draco/compression/encode.h"
 #include "draco/core/encoder_buffer.h"
 #include "draco/mesh/triangle_soup_mesh_builder.h"
@@ -28,7 +29,7 @@ const std::string kData = VOXEL_TEST_DATA;
 class TempFile {
  public:
   TempFile(const std::string& name, const std::string& contents)
-      : path_(testing::TempDir() + std::to_string(getpid()) + "_" + name) {
+      : path_(::testing::TempDir() + std::to_string(getpid()) + "_" + name) {
     std::ofstream(path_, std::ios::binary) << contents;
   }
   ~TempFile() { std::remove(path_.c_str()); }
@@ -135,7 +136,7 @@ TEST(LoadMeshTest, UnknownExtensionOrDirectoryIsInvalid) {
   EXPECT_EQ(LoadMesh(kData + "/README.md").status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(LoadMesh(kData + "/teapot").status().code(), StatusCode::kInvalidArgument);
   const std::filesystem::path dir =
-      testing::TempDir() + std::to_string(getpid()) + "_directory.obj";
+      ::testing::TempDir() + std::to_string(getpid()) + "_directory.obj";
   std::filesystem::create_directory(dir);
   EXPECT_EQ(LoadMesh(dir.string()).status().code(), StatusCode::kInvalidArgument);
   std::filesystem::remove(dir);
@@ -222,15 +223,7 @@ std::string Encode(draco::Encoder& encoder, const draco::Mesh* mesh,
 }
 
 TEST(DracoTest, PointCloudIsRejected) {
-  draco::PointCloudBuilder builder;
-  builder.Start(3);
-  const int att = builder.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
-  const float xyz[3][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-  for (uint32_t i = 0; i < 3; ++i)
-    builder.SetAttributeValueForPoint(att, draco::PointIndex(i), xyz[i]);
-  std::unique_ptr<draco::PointCloud> cloud = builder.Finalize(false);
-  draco::Encoder encoder;
-  const std::string bytes = Encode(encoder, nullptr, cloud.get());
+  const std::string bytes = testing::EncodePointCloud();
   ASSERT_FALSE(bytes.empty());
 
   TempFile file("cloud.drc", bytes);

@@ -18,14 +18,12 @@
 #include "client/voxelizer_client.h"
 #include "common/bit_volume.h"
 #include "common/draco_decoding.h"
+#include "common/draco_encoding.h"
 #include "common/grid.h"
 #include "common/mesh.h"
 #include "common/shapes.h"
-#include "draco/compression/encode.h"
-#include "draco/core/encoder_buffer.h"
-#include "draco/mesh/triangle_soup_mesh_builder.h"
-#include "draco/point_cloud/point_cloud_builder.h"
 #include "gpu/cpu_slice_backend.h"
+#include "tests/common/draco_test_util.h"
 #include "gpu/slice_backend.h"
 #include "gpu/voxelizer.h"
 #include "server/logging.h"
@@ -46,46 +44,14 @@ constexpr int kSlowdown = 1;
 #endif
 
 // How Draco stores the mesh. Sequential and unquantized keeps every float exactly, and big.
-struct DracoEncoding {
-  bool sequential = false;
-  int quantization_bits = 0;  // 0: positions stored as floats
-  int speed = 5;
-};
+using DracoEncoding = DracoEncodeOptions;
 
 inline std::string EncodeDraco(const Mesh& mesh, const DracoEncoding& how = {}) {
-  draco::TriangleSoupMeshBuilder builder;
-  builder.Start(int(mesh.triangles.size()));
-  const int att = builder.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
-  for (size_t f = 0; f < mesh.triangles.size(); ++f) {
-    const glm::uvec3& t = mesh.triangles[f];
-    builder.SetAttributeValuesForFace(att, draco::FaceIndex(uint32_t(f)), &mesh.positions[t.x].x,
-                                      &mesh.positions[t.y].x, &mesh.positions[t.z].x);
-  }
-  std::unique_ptr<draco::Mesh> source = builder.Finalize();
-  if (!source) return {};
-  draco::Encoder encoder;
-  encoder.SetSpeedOptions(how.speed, how.speed);
-  if (how.sequential) encoder.SetEncodingMethod(draco::MESH_SEQUENTIAL_ENCODING);
-  if (how.quantization_bits > 0)
-    encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, how.quantization_bits);
-  draco::EncoderBuffer buffer;
-  if (!encoder.EncodeMeshToBuffer(*source, &buffer).ok()) return {};
-  return std::string(buffer.data(), buffer.size());
+  StatusOr<std::string> bytes = EncodeDracoMesh(mesh, how);
+  return bytes.ok() ? std::move(bytes).value() : std::string();
 }
 
-inline std::string EncodePointCloud() {
-  draco::PointCloudBuilder builder;
-  builder.Start(3);
-  const int att = builder.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
-  const float xyz[3][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-  for (uint32_t i = 0; i < 3; ++i)
-    builder.SetAttributeValueForPoint(att, draco::PointIndex(i), xyz[i]);
-  std::unique_ptr<draco::PointCloud> cloud = builder.Finalize(false);
-  draco::Encoder encoder;
-  draco::EncoderBuffer buffer;
-  if (!encoder.EncodePointCloudToBuffer(*cloud, &buffer).ok()) return {};
-  return std::string(buffer.data(), buffer.size());
-}
+using voxel::testing::EncodePointCloud;
 
 inline v1::VoxelizeOptions Resolution(uint32_t resolution) {
   v1::VoxelizeOptions options;
