@@ -36,6 +36,7 @@ find_package(glm REQUIRED)
 find_package(draco REQUIRED)
 find_package(gRPC REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(PNG REQUIRED)
 
 include_directories(${CMAKE_SOURCE_DIR})
 

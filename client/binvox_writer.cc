@@ -13,6 +13,8 @@
 #include <string_view>
 #include <vector>
 
+#include "client/atomic_file.h"
+
 namespace voxel::client {
 namespace {
 
@@ -29,7 +31,7 @@ Status OpenError(const std::string& verb, const std::string& path) {
 // voxel, far too much to build in memory first.
 class RunWriter {
  public:
-  explicit RunWriter(FILE* file) : file_(file) { buffer_.reserve(kBufferBytes); }
+  explicit RunWriter(AtomicFile& file) : file_(file) { buffer_.reserve(kBufferBytes); }
 
   void Add(bool value, uint64_t length) {
     while (length > 0) {
@@ -40,23 +42,19 @@ class RunWriter {
       if (buffer_.size() >= kBufferBytes) Flush();
     }
   }
-  bool Flush() {
-    if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size())
-      ok_ = false;
+  void Flush() {
+    file_.Write(buffer_.data(), buffer_.size());
     buffer_.clear();
-    return ok_;
   }
 
  private:
   static constexpr size_t kBufferBytes = 1 << 16;
-  FILE* file_;
+  AtomicFile& file_;
   std::vector<uint8_t> buffer_;
-  bool ok_ = true;
 };
 
-Status WriteOrRemove(const std::string& path, const BitVolume& volume, const Grid& grid) {
-  File file(std::fopen(path.c_str(), "wb"), &std::fclose);
-  if (!file) return OpenError("create", path);
+Status WriteFile(const std::string& path, const BitVolume& volume, const Grid& grid) {
+  ASSIGN_OR_RETURN(AtomicFile file, AtomicFile::Create(path));
   const uint32_t d = grid.dims.x;
   char header[256];
   const int n = std::snprintf(header, sizeof header,
@@ -64,16 +62,12 @@ Status WriteOrRemove(const std::string& path, const BitVolume& volume, const Gri
                               "%.17g\ndata\n",
                               d, d, d, grid.origin.x, grid.origin.y, grid.origin.z,
                               double(d) * grid.voxel_size);
-  bool ok = n > 0 && size_t(n) < sizeof header &&
-            std::fwrite(header, 1, size_t(n), file.get()) == size_t(n);
-  RunWriter runs(file.get());
-  if (ok) volume.ForEachRun([&runs](bool value, uint64_t length) { runs.Add(value, length); });
-  ok = ok && runs.Flush();
-  const int close_error = std::fclose(file.release());
-  if (ok && close_error == 0) return Status::Ok();
-  const std::string reason = std::strerror(errno);
-  std::remove(path.c_str());
-  return Internal("cannot write " + path + ": " + reason);
+  if (n <= 0 || size_t(n) >= sizeof header) return Internal("binvox: header does not fit");
+  file.Write(header, size_t(n));
+  RunWriter runs(file);
+  volume.ForEachRun([&runs](bool value, uint64_t length) { runs.Add(value, length); });
+  runs.Flush();
+  return file.Commit();
 }
 
 std::string_view Trim(std::string_view s) {
@@ -220,7 +214,7 @@ Status WriteBinvox(const std::string& path, const BitVolume& volume, const Grid&
   if (volume.dims() != d) return InvalidArgument("binvox: volume dims differ from grid dims");
   if (!(grid.voxel_size > 0.0) || !std::isfinite(grid.voxel_size))
     return InvalidArgument("binvox: voxel size must be positive and finite");
-  return WriteOrRemove(path, volume, grid);
+  return WriteFile(path, volume, grid);
 }
 
 StatusOr<std::pair<BitVolume, Grid>> ReadBinvox(const std::string& path) {

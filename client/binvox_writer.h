@@ -13,7 +13,8 @@ namespace voxel::client {
 
 // Writes `volume` (dims must equal grid.dims and be a cube: binvox has one size for all axes)
 // with translate = grid.origin and scale = D * voxel_size, so that voxel centers are
-// translate + scale * (i + 0.5) / D as binvox readers expect. A failed write leaves no file.
+// translate + scale * (i + 0.5) / D as binvox readers expect. Written atomically (AtomicFile):
+// a failed write leaves no file and keeps any old one.
 // Errors: INVALID_ARGUMENT (non-cubic or mismatched dims, empty grid, unwritable path),
 // NOT_FOUND (missing directory), INTERNAL (I/O error while writing).
 Status WriteBinvox(const std::string& path, const BitVolume& volume, const Grid& grid);

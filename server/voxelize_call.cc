@@ -65,10 +65,21 @@ VoxelizeCall::VoxelizeCall(grpc::CallbackServerContext* context, const ServiceSt
     return;
   }
   spdlog::debug("job={} call from {}", job_id_, context_->peer());
+  Read();
+}
+
+void VoxelizeCall::Read() {
+  order_.Step();
   StartRead(&request_);
 }
 
+void VoxelizeCall::Write() {
+  order_.Step();
+  StartWrite(&response_);
+}
+
 void VoxelizeCall::OnReadDone(bool ok) {
+  order_.Step();
   if (ok) {
     HandleRequest();
     return;
@@ -111,7 +122,7 @@ void VoxelizeCall::HandleRequest() {
       return;
   }
   request_.Clear();
-  StartRead(&request_);
+  Read();
 }
 
 void VoxelizeCall::StartJob() {
@@ -182,6 +193,7 @@ void VoxelizeCall::StartJob() {
 }
 
 void VoxelizeCall::OnJobDone(StatusOr<gpu::VoxelizeResult> result, double queue_ms) {
+  order_.Step();
   stage_ms_["queue"] = queue_ms;
   if (!result.ok()) {
     FinishCall(result.status());
@@ -216,10 +228,11 @@ void VoxelizeCall::OnJobDone(StatusOr<gpu::VoxelizeResult> result, double queue_
   header->mutable_origin()->set_y(grid_.origin.y);
   header->mutable_origin()->set_z(grid_.origin.z);
   header->set_voxel_size(grid_.voxel_size);
-  StartWrite(&response_);  // the last use of *this here: OnWriteDone may already run
+  Write();  // the last use of *this here: OnWriteDone may already run
 }
 
 void VoxelizeCall::OnWriteDone(bool ok) {
+  order_.Step();
   if (!ok) {
     FinishCall(StoppedStatus("the stream to the client broke"));
     return;
@@ -237,7 +250,7 @@ void VoxelizeCall::WriteNext() {
     runs->set_x_end(chunk.x_end);
     runs->mutable_runs()->Add(chunk.runs.begin(), chunk.runs.end());
     stage_ms_["encode"] += MsBetween(t, Clock::now());
-    StartWrite(&response_);
+    Write();
     return;
   }
   if (!summary_sent_) {
@@ -249,7 +262,7 @@ void VoxelizeCall::WriteNext() {
     stage_ms_["encode"] += MsBetween(t, Clock::now());
     stage_ms_["total"] = MsBetween(start_, Clock::now());
     for (const auto& [stage, ms] : stage_ms_) (*summary->mutable_stage_ms())[stage] = ms;
-    StartWrite(&response_);
+    Write();
     return;
   }
   FinishCall(Status::Ok());
@@ -264,7 +277,10 @@ void VoxelizeCall::OnCancel() {
   token_->Cancel();
 }
 
-void VoxelizeCall::OnDone() { delete this; }
+void VoxelizeCall::OnDone() {
+  order_.Step();
+  delete this;
+}
 
 Status VoxelizeCall::StoppedStatus(const std::string& what) const {
   Status why = token_->Check();
@@ -286,6 +302,7 @@ void VoxelizeCall::FinishCall(const Status& given) {
   } else {
     spdlog::info("job={} ended after {:.1f} ms: {}", job_id_, ms, status.ToString());
   }
+  order_.Step();
   Finish(grpc_status);
 }
 

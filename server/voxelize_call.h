@@ -8,8 +8,8 @@
 //    the pool drops the job unrun (pool_job.h).
 //  - One operation in flight at a time: one read while uploading, then one write while
 //    streaming, each next one started from the previous one's completion. So the phases never
-//    overlap and need no lock; only OnCancel runs concurrently, and it touches only atomics (the
-//    cancel token, deadline_passed_).
+//    overlap and need no lock (ReactionOrder shows that order to TSan); only OnCancel runs
+//    concurrently, and it touches only atomics (the cancel token, deadline_passed_).
 //  - The volume is encoded a piece at a time as writes complete (volume_chunker.h): a slow
 //    client holds its volume and one message, never a worker.
 //  - Client cancellation and the deadline cancel the token, which stops a queued job before it
@@ -30,6 +30,7 @@
 #include "gpu/voxelizer.h"
 #include "server/call_registry.h"
 #include "server/job_queue.h"
+#include "server/reaction_order.h"
 #include "server/request_validation.h"
 #include "server/service_state.h"
 #include "server/volume_chunker.h"
@@ -58,6 +59,9 @@ class VoxelizeCall final
   // The pool's answer, on a worker thread (or inline when the pool refuses the job).
   void OnJobDone(StatusOr<gpu::VoxelizeResult> result, double queue_ms);
   void WriteNext();      // the next runs piece, the summary, or Finish
+  // StartRead / StartWrite of the member message, after order_.Step().
+  void Read();
+  void Write();
   // Logs, counts and finishes the call; touches nothing of *this afterwards.
   void FinishCall(const Status& status);
   // The status for a stream that broke or a job that stopped early: the token's reason
@@ -71,6 +75,7 @@ class VoxelizeCall final
   const std::shared_ptr<gpu::CancelToken> token_;  // the deadline; cancelled by OnCancel
   CallRegistry::Registration registration_;
   std::atomic<bool> deadline_passed_{false};  // set by OnCancel
+  ReactionOrder order_;
 
   // Upload.
   voxelizer::v1::VoxelizeRequest request_;

@@ -32,9 +32,11 @@ gtest_discover_tests(gpu_tests DISCOVERY_TIMEOUT 60)
 add_executable(client_tests
   client/binvox_writer_test.cc
   client/mesh_loading_test.cc
+  client/volume_formats_test.cc
 )
 # draco::draco directly: the tests encode point clouds and position-less meshes themselves.
-target_link_libraries(client_tests PRIVATE voxel_client_io draco::draco GTest::gtest_main)
+# PNG::PNG directly: the tests read the previews back with libpng.
+target_link_libraries(client_tests PRIVATE voxel_client_io draco::draco PNG::PNG GTest::gtest_main)
 target_compile_definitions(client_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")
 gtest_discover_tests(client_tests DISCOVERY_TIMEOUT 60)
 
