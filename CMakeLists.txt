@@ -34,6 +34,7 @@ find_package(Threads REQUIRED)
 find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
 find_package(glm REQUIRED)
 find_package(draco REQUIRED)
+find_package(assimp REQUIRED)  # Debian's libassimp-dev config: target assimp::assimp
 find_package(gRPC REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(PNG REQUIRED)

@@ -2,6 +2,8 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
+#include <array>
 #include <cerrno>
 #include <charconv>
 #include <cstdint>
@@ -11,10 +13,20 @@
 #include <memory>
 #include <vector>
 
+#include "client/assimp_loading.h"
 #include "common/draco_decoding.h"
 
 namespace voxel::client {
 namespace {
+
+// Read by Assimp. FBX has no test of ours: a binary FBX cannot reasonably be written by hand.
+constexpr std::array<std::string_view, 8> kAssimpExtensions = {".ply", ".stl", ".off", ".gltf",
+                                                               ".glb", ".fbx", ".dae", ".3ds"};
+
+bool IsAssimpExtension(std::string_view ext) {
+  return std::find(kAssimpExtensions.begin(), kAssimpExtensions.end(), ext) !=
+         kAssimpExtensions.end();
+}
 
 StatusOr<std::string> ReadFile(const std::string& path) {
   std::unique_ptr<FILE, int (*)(FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
@@ -186,11 +198,22 @@ StatusOr<Mesh> ParseObj(std::string_view text, std::string_view source) {
   return ObjParser(source).Parse(text);
 }
 
+bool IsMeshPath(const std::string& path) {
+  const std::string ext = LowerExtension(path);
+  return ext == ".obj" || ext == ".drc" || IsAssimpExtension(ext);
+}
+
+std::string_view MeshExtensionsList() {
+  return ".obj .ply .stl .off .gltf .glb .fbx .dae .3ds .drc";
+}
+
 StatusOr<Mesh> LoadMesh(const std::string& path) {
   const std::string ext = LowerExtension(path);
+  if (IsAssimpExtension(ext)) return LoadWithAssimp(path);
   if (ext != ".obj" && ext != ".drc")
-    return InvalidArgument("cannot load " + path + ": unknown extension '" + ext +
-                           "' (expected .obj or .drc)");
+    return InvalidArgument("cannot load " + path + ": " +
+                           (ext.empty() ? "no extension" : "unsupported mesh format '" + ext + "'") +
+                           " (known: " + std::string(MeshExtensionsList()) + ")");
   ASSIGN_OR_RETURN(const std::string bytes, ReadFile(path));
   if (ext == ".obj") return ParseObj(bytes, path);
   StatusOr<Mesh> mesh =

@@ -1,10 +1,16 @@
 #include "client/voxelizer_client.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <string>
+#include <thread>
 #include <utility>
 
 #include <grpcpp/client_context.h>
+#include <grpcpp/create_channel.h>
+#include <grpcpp/security/credentials.h>
+#include <grpcpp/support/channel_arguments.h>
 
 #include "client/grpc_status.h"
 #include "common/rle.h"
@@ -46,6 +52,8 @@ class ReplyAssembler {
     }
     return Status::Ok();
   }
+
+  uint32_t nx() const { return result_.grid.dims.x; }  // 0 before the header
 
   StatusOr<RemoteResult> Finish() && {
     if (!have_header_) return Internal("reply: the stream ended without a header");
@@ -131,16 +139,50 @@ class ReplyAssembler {
   RemoteResult result_;
 };
 
+CallDetails DetailsOf(const grpc::ClientContext& context) {
+  CallDetails details;
+  const auto& trailers = context.GetServerTrailingMetadata();
+  if (auto it = trailers.find("grpc-retry-pushback-ms"); it != trailers.end()) {
+    const std::string value(it->second.data(), it->second.size());
+    char* end = nullptr;
+    const long long ms = std::strtoll(value.c_str(), &end, 10);
+    // Per gRFC A6 a negative or malformed value means "do not retry".
+    if (end != value.c_str() && *end == '\0' && ms >= 0)
+      details.retry_pushback = std::chrono::milliseconds(std::min<long long>(ms, 60'000));
+  }
+  return details;
+}
+
 }  // namespace
 
+std::shared_ptr<grpc::Channel> MakeVoxelizerChannel(const std::string& target,
+                                                    bool own_connection) {
+  grpc::ChannelArguments args;
+  if (own_connection) args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
+  args.SetLoadBalancingPolicyName("round_robin");
+  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 200);
+  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 200);
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 1000);
+  return grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
+}
+
 VoxelizerClient::VoxelizerClient(std::shared_ptr<grpc::Channel> channel, ClientLimits limits)
-    : stub_(v1::Voxelizer::NewStub(std::move(channel))), limits_(limits) {}
+    : channel_(std::move(channel)), stub_(v1::Voxelizer::NewStub(channel_)), limits_(limits) {}
+
+void VoxelizerClient::PauseBeforeRetry(std::chrono::milliseconds pause) const {
+  if (channel_->GetState(/*try_to_connect=*/false) == GRPC_CHANNEL_READY) {
+    std::this_thread::sleep_for(pause);
+    return;
+  }
+  channel_->WaitForConnected(std::chrono::system_clock::now() + pause);
+}
 
 StatusOr<RemoteResult> VoxelizerClient::Voxelize(std::string_view draco_bytes,
                                                  const v1::VoxelizeOptions& options,
                                                  std::chrono::milliseconds deadline,
                                                  size_t chunk_bytes,
-                                                 const ProgressFn& progress) const {
+                                                 const ProgressFn& progress,
+                                                 CallDetails* details) const {
   if (chunk_bytes == 0) return InvalidArgument("chunk_bytes must be > 0");
   grpc::ClientContext context;
   SetDeadline(&context, deadline);
@@ -151,13 +193,18 @@ StatusOr<RemoteResult> VoxelizerClient::Voxelize(std::string_view draco_bytes,
   // the deadline passed); Finish then says why.
   v1::VoxelizeRequest request;
   *request.mutable_options() = options;
+  auto report = [&](std::string_view stage, double fraction) {
+    if (progress) progress(stage, fraction);
+  };
   bool writing = stream->Write(request);
   for (size_t offset = 0; writing && offset < draco_bytes.size(); offset += chunk_bytes) {
     const std::string_view chunk = draco_bytes.substr(offset, chunk_bytes);
     request.mutable_mesh_chunk()->assign(chunk.data(), chunk.size());
     writing = stream->Write(request);
+    report("upload", double(offset + chunk.size()) / double(draco_bytes.size()));
   }
   if (writing) stream->WritesDone();
+  report("queue+voxelize", -1.0);
 
   ReplyAssembler assembler(limits_);
   Status broken;  // the first protocol error, which wins over the status of the cancelled call
@@ -170,9 +217,12 @@ StatusOr<RemoteResult> VoxelizerClient::Voxelize(std::string_view draco_bytes,
       }
       break;
     }
-    if (response.has_progress() && progress) progress(response.progress());
+    if (response.has_progress()) report(response.progress().stage(), response.progress().fraction());
+    if (response.has_runs() && assembler.nx() > 0)
+      report("download", double(response.runs().x_end()) / double(assembler.nx()));
   }
   const grpc::Status status = stream->Finish();
+  if (details != nullptr) *details = DetailsOf(context);
   if (!broken.ok()) return broken;
   if (!status.ok()) return FromGrpcStatus(status);
   return std::move(assembler).Finish();

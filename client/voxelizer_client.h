@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -26,8 +28,23 @@ struct RemoteResult {
   voxelizer::v1::VolumeSummary summary;
 };
 
-// Called on the calling thread for each Progress message the server sends.
-using ProgressFn = std::function<void(const voxelizer::v1::Progress&)>;
+// Called on the calling thread as the call moves on: ("upload", fraction of the bytes sent),
+// ("queue+voxelize", -1) once the upload is done, each Progress message the server sends as
+// (its stage, its fraction), then ("download", fraction of the x slabs received).
+using ProgressFn = std::function<void(std::string_view stage, double fraction)>;
+
+// A channel for `target` (gRPC target syntax) set up for this service: round-robin over every
+// address a name resolves to (dns:///name:port spreads jobs over replicas), and reconnect
+// attempts at most ~1 s apart, so a restarted server is found again soon. `own_connection`:
+// its own TCP connections, not shared with other channels to the same target (load tests).
+std::shared_ptr<grpc::Channel> MakeVoxelizerChannel(const std::string& target,
+                                                    bool own_connection = false);
+
+// What a failed call said beyond its status: the pause the server asked for before a retry
+// (gRPC's grpc-retry-pushback-ms trailer), which it sends only when retrying can succeed.
+struct CallDetails {
+  std::optional<std::chrono::milliseconds> retry_pushback;
+};
 
 // What this client agrees to allocate for a reply, whatever the server says: a guard against a
 // buggy or hostile server, not the service's limits (GetServerInfo has those).
@@ -52,22 +69,31 @@ class VoxelizerClient {
                                   const voxelizer::v1::VoxelizeOptions& options,
                                   std::chrono::milliseconds deadline = std::chrono::milliseconds(0),
                                   size_t chunk_bytes = size_t(1) << 20,
-                                  const ProgressFn& progress = nullptr) const;
+                                  const ProgressFn& progress = nullptr,
+                                  CallDetails* details = nullptr) const;
   StatusOr<RemoteResult> Voxelize(const std::vector<uint8_t>& draco_bytes,
                                   const voxelizer::v1::VoxelizeOptions& options,
                                   std::chrono::milliseconds deadline = std::chrono::milliseconds(0),
                                   size_t chunk_bytes = size_t(1) << 20,
-                                  const ProgressFn& progress = nullptr) const {
+                                  const ProgressFn& progress = nullptr,
+                                  CallDetails* details = nullptr) const {
     return Voxelize(std::string_view(reinterpret_cast<const char*>(draco_bytes.data()),
                                      draco_bytes.size()),
-                    options, deadline, chunk_bytes, progress);
+                    options, deadline, chunk_bytes, progress, details);
   }
+
+  // The pause before retrying an UNAVAILABLE call. Connected (the server itself refused, e.g.
+  // draining): sleeps it. Not connected: spends it reconnecting and ends early once connected,
+  // because a call made while the channel waits between reconnect attempts fails at once even
+  // when the server is back.
+  void PauseBeforeRetry(std::chrono::milliseconds pause) const;
 
   // Errors: the server's status, mapped; DEADLINE_EXCEEDED (zero deadline means none).
   StatusOr<voxelizer::v1::ServerInfo> GetServerInfo(
       std::chrono::milliseconds deadline = std::chrono::milliseconds(0)) const;
 
  private:
+  std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<voxelizer::v1::Voxelizer::Stub> stub_;
   ClientLimits limits_;
 };

@@ -34,14 +34,17 @@ void JobQueue::Ticket::MarkDone() {
   phase_ = Phase::kDone;
 }
 
-StatusOr<std::shared_ptr<JobQueue::Ticket>> JobQueue::Admit(uint64_t estimated_bytes) {
+StatusOr<std::shared_ptr<JobQueue::Ticket>> JobQueue::Admit(uint64_t estimated_bytes,
+                                                           bool* retry_later) {
   std::lock_guard<std::mutex> lock(mutex_);
   const size_t capacity = limits_.queue_capacity + limits_.workers;
+  const bool over_budget = estimated_bytes > limits_.memory_budget_bytes;
+  if (retry_later != nullptr) *retry_later = !over_budget;
   if (queued_ + running_ >= capacity)
     return ResourceExhausted("queue full: " + std::to_string(queued_) + " queued and " +
                              std::to_string(running_) + " running jobs (capacity " +
                              std::to_string(capacity) + "); retry later");
-  if (estimated_bytes > limits_.memory_budget_bytes)
+  if (over_budget)
     return ResourceExhausted("memory budget: the job needs about " +
                              std::to_string(estimated_bytes >> 20) +
                              " MiB, more than the server's memory_budget_bytes (" +

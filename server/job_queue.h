@@ -59,7 +59,9 @@ class JobQueue {
   JobQueue& operator=(const JobQueue&) = delete;
 
   // A ticket (shared: the call and the job hold it), or RESOURCE_EXHAUSTED naming the limit.
-  StatusOr<std::shared_ptr<Ticket>> Admit(uint64_t estimated_bytes);
+  // `retry_later` (if given) tells a refusal that can succeed later (queue or budget full now)
+  // from one that never can (the job alone is over the budget).
+  StatusOr<std::shared_ptr<Ticket>> Admit(uint64_t estimated_bytes, bool* retry_later = nullptr);
 
   size_t queued() const;
   size_t running() const;

@@ -15,6 +15,9 @@ namespace {
 namespace v1 = ::voxelizer::v1;
 using Clock = std::chrono::steady_clock;
 
+// A queue slot frees when a job ends: typically tens to hundreds of milliseconds.
+constexpr char kRetryPushbackMs[] = "250";
+
 double MsBetween(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
@@ -159,9 +162,12 @@ void VoxelizeCall::StartJob() {
   }
   const uint64_t upload_bytes = upload_.size();
   const uint64_t mesh_bytes = MeshBytes(decoded.value());
+  bool retry_later = false;
   StatusOr<std::shared_ptr<JobQueue::Ticket>> ticket =
-      state_.queue->Admit(EstimateJobBytes(grid.value(), upload_bytes, mesh_bytes));
+      state_.queue->Admit(EstimateJobBytes(grid.value(), upload_bytes, mesh_bytes), &retry_later);
   if (!ticket.ok()) {
+    // gRFC A6's trailer: clients retry after this pause; without it, RESOURCE_EXHAUSTED is final.
+    if (retry_later) context_->AddTrailingMetadata("grpc-retry-pushback-ms", kRetryPushbackMs);
     FinishCall(ticket.status());
     return;
   }

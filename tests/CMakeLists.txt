@@ -30,13 +30,21 @@ target_compile_definitions(gpu_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR
 gtest_discover_tests(gpu_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(client_tests
+  client/assimp_loading_test.cc
   client/binvox_writer_test.cc
+  client/cli_options_test.cc
+  client/file_plan_test.cc
+  client/load_report_test.cc
   client/mesh_loading_test.cc
+  client/retry_and_progress_test.cc
+  client/upload_encoding_test.cc
   client/volume_formats_test.cc
 )
 # draco::draco directly: the tests encode point clouds and position-less meshes themselves.
 # PNG::PNG directly: the tests read the previews back with libpng.
-target_link_libraries(client_tests PRIVATE voxel_client_io draco::draco PNG::PNG GTest::gtest_main)
+# voxel_engine directly: the upload tests compare meshes through gpu::PrepareMesh.
+target_link_libraries(client_tests PRIVATE voxel_load voxel_cli voxel_client_io voxel_engine draco::draco PNG::PNG
+                      GTest::gtest_main)
 target_compile_definitions(client_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")
 gtest_discover_tests(client_tests DISCOVERY_TIMEOUT 60)
 
@@ -92,3 +100,15 @@ add_test(NAME CliServerEndToEnd
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_server_e2e_test.sh ${CMAKE_BINARY_DIR}
                  ${CMAKE_SOURCE_DIR}/tests/data)
 set_tests_properties(CliServerEndToEnd PROPERTIES TIMEOUT 120)
+
+# The command line's batch mode, formats and retries against a real server process.
+add_test(NAME CliBatchEndToEnd
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_batch_e2e_test.sh ${CMAKE_BINARY_DIR}
+                 ${CMAKE_SOURCE_DIR}/tests/data)
+set_tests_properties(CliBatchEndToEnd PROPERTIES TIMEOUT 300)
+
+# voxelize-load: the bounded smoke run, and errors showing in its report and exit code.
+add_test(NAME LoadEndToEnd
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/load_e2e_test.sh ${CMAKE_BINARY_DIR}
+                 ${CMAKE_SOURCE_DIR}/tests/data)
+set_tests_properties(LoadEndToEnd PROPERTIES TIMEOUT 300)

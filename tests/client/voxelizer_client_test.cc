@@ -210,13 +210,17 @@ class VoxelizerClientTest : public testing::Test {
 };
 
 TEST_F(VoxelizerClientTest, DecodesTheExactVolumeAndGrid) {
-  std::vector<std::string> stages;
+  std::vector<std::string> stages;  // consecutive repeats folded
+  std::vector<double> downloaded;
   v1::VoxelizeOptions options;
   options.set_resolution(64);
   options.set_label("exact");
   StatusOr<RemoteResult> result = client_->Voxelize(
       std::string_view("draco bytes"), options, milliseconds(10000), size_t(1) << 20,
-      [&](const v1::Progress& p) { stages.push_back(p.stage()); });
+      [&](std::string_view stage, double fraction) {
+        if (stages.empty() || stages.back() != stage) stages.emplace_back(stage);
+        if (stage == "download") downloaded.push_back(fraction);
+      });
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   EXPECT_EQ(result->volume, service_.volume());
   EXPECT_GT(result->volume.Count(), 0u);
@@ -227,7 +231,11 @@ TEST_F(VoxelizerClientTest, DecodesTheExactVolumeAndGrid) {
   EXPECT_EQ(result->header.triangles(), 1234u);
   EXPECT_EQ(result->summary.solid_voxels(), service_.volume().Count());
   EXPECT_EQ(result->summary.stage_ms().at("total"), 1.5);
-  EXPECT_EQ(stages, (std::vector<std::string>{"queued", "streaming"}));
+  // The client's own stages around the server's Progress messages ("queued", "streaming").
+  EXPECT_EQ(stages, (std::vector<std::string>{"upload", "queue+voxelize", "queued", "streaming",
+                                              "download"}));
+  // 11 slabs in messages of 3.
+  EXPECT_EQ(downloaded, (std::vector<double>{3.0 / 11, 6.0 / 11, 9.0 / 11, 1.0}));
   const Upload upload = service_.last_upload();
   EXPECT_EQ(upload.options.label(), "exact");
   EXPECT_EQ(upload.options.resolution(), 64u);

@@ -178,9 +178,12 @@ TEST(VoxelizeServiceTest, GridOverTheMemoryBudgetIsResourceExhausted) {
   TestServer t = StartServer(config);
   ASSERT_TRUE(t.server);
   const std::string sphere = EncodeDraco(TestSphere());
-  StatusOr<client::RemoteResult> r = t.client->Voxelize(sphere, Resolution(400), 30s);
+  client::CallDetails details;
+  StatusOr<client::RemoteResult> r =
+      t.client->Voxelize(sphere, Resolution(400), 30s, 1 << 20, nullptr, &details);
   EXPECT_EQ(r.status().code(), StatusCode::kResourceExhausted);
   EXPECT_NE(r.status().message().find("memory budget"), std::string::npos) << r.status().message();
+  EXPECT_FALSE(details.retry_pushback.has_value()) << "a job over the whole budget never fits";
   ExpectServes(t, sphere);
 }
 
@@ -195,10 +198,15 @@ TEST(VoxelizeServiceTest, FullQueueAnswersResourceExhaustedAtOnce) {
   ASSERT_TRUE(Eventually([&] { return t.Info().queue_depth() == 1; }));
 
   const auto start = std::chrono::steady_clock::now();
-  StatusOr<client::RemoteResult> refused = t.client->Voxelize(sphere, Resolution(16), 30s);
+  client::CallDetails details;
+  StatusOr<client::RemoteResult> refused =
+      t.client->Voxelize(sphere, Resolution(16), 30s, 1 << 20, nullptr, &details);
   EXPECT_LT(std::chrono::steady_clock::now() - start, 5s);
   EXPECT_EQ(refused.status().code(), StatusCode::kResourceExhausted) << refused.status().ToString();
   EXPECT_NE(refused.status().message().find("queue full"), std::string::npos);
+  // The refusal tells clients to come back (gRFC A6's trailer), unlike limits that never pass.
+  ASSERT_TRUE(details.retry_pushback.has_value());
+  EXPECT_GT(details.retry_pushback->count(), 0);
 
   gate->Open();
   running->Join();

@@ -1,0 +1,35 @@
+// The report of a load run, as text (for people), JSON (for scripts: keys count, errors,
+// error_rate, rps, latency_ms {min, mean, p50, p90, p95, p99, max}, histogram, status_codes,
+// error_messages, voxels_per_s, upload_mb_per_s, duration_s) or CSV (one header and one row).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "client/latency_stats.h"
+#include "client/load_generator.h"
+
+namespace voxel::client {
+
+struct LoadReport {
+  uint64_t count = 0;
+  uint64_t errors = 0;
+  double error_rate = 0.0;
+  double duration_s = 0.0;
+  double rps = 0.0;  // calls ended per second of the run
+  double voxels_per_s = 0.0;
+  double upload_mb_per_s = 0.0;
+  LatencySummary latency;  // of every call, failed ones included (ghz does the same)
+  std::map<std::string, uint64_t> status_codes;    // "OK", "RESOURCE_EXHAUSTED", ...
+  std::map<std::string, uint64_t> error_messages;  // "CODE: message" -> count
+};
+
+LoadReport SummarizeLoad(const LoadRun& run);
+
+std::string FormatText(const LoadReport& report);
+std::string FormatJson(const LoadReport& report);
+std::string FormatCsv(const LoadReport& report);
+
+}  // namespace voxel::client
