@@ -1,5 +1,5 @@
 // engine_bench MESH -r N [--method M] [--backend gl|cpu] [--repeat K] [--json] [--mode M]
-//                       [--no-batching] [--vote leak-aware|plain]
+//                       [--no-batching] [--vote leak-aware|plain] [--grouping adaptive|components]
 // Runs one voxelization job K times on one warm backend (context and framebuffers reused) and
 // prints the cold first run and the median of each stage over the warm runs.
 #include <algorithm>
@@ -21,7 +21,7 @@ int Usage() {
   std::fprintf(stderr,
                "usage: engine_bench MESH -r N [--method grouped|traditional|x|y|z] "
                "[--backend gl|cpu] [--repeat K] [--json] [--mode solid|surface|solid+surface] "
-               "[--no-batching] [--vote leak-aware|plain]\n");
+               "[--no-batching] [--vote leak-aware|plain] [--grouping adaptive|components]\n");
   return 2;
 }
 
@@ -63,6 +63,11 @@ int main(int argc, char** argv) {
       auto m = v ? gpu::ParseVote(v) : std::nullopt;
       if (!m) return Usage();
       options.vote = *m;
+    } else if (a == "--grouping") {
+      const char* v = next();
+      auto m = v ? gpu::ParseGrouping(v) : std::nullopt;
+      if (!m) return Usage();
+      options.grouping = *m;
     } else if (a == "--backend") {
       const char* v = next();
       auto k = v ? gpu::ParseBackendKind(v) : StatusOr<gpu::BackendKind>(InvalidArgument(""));
@@ -107,10 +112,12 @@ int main(int argc, char** argv) {
   }
   if (json) {
     std::printf("{\"mesh\": \"%s\", \"resolution\": %u, \"method\": \"%s\", \"backend\": \"%s\", "
+                "\"vertices\": %zu, \"triangles\": %llu, \"components\": %u, "
                 "\"dims\": [%u, %u, %u], \"groups\": %u, \"passes\": [%u, %u, %u], "
                 "\"solid_voxels\": %llu, \"repeat\": %d, \"cold_ms\": %.3f, \"median_ms\": {",
                 path.c_str(), grid_options.resolution, gpu::MethodName(options.method),
-                last.backend.c_str(), grid->dims.x, grid->dims.y, grid->dims.z, last.groups,
+                last.backend.c_str(), mesh->positions.size(), (unsigned long long)last.triangles_in,
+                unsigned(last.components), grid->dims.x, grid->dims.y, grid->dims.z, last.groups,
                 last.passes[0], last.passes[1], last.passes[2],
                 (unsigned long long)last.solid_voxels, repeat, cold_ms);
     bool first = true;

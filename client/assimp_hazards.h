@@ -4,6 +4,9 @@
 // counts before any data is read (a 60-byte OFF asked for 9 GB and 37 s); a GLB chunk longer than
 // the file hangs. The checks look at the content, whatever the extension, and never reject a
 // well-formed file: what they pass may still be refused by Assimp itself.
+// Not covered: Assimp's Collada reader still hangs on non-numeric text in an index list (<p>)
+// and segfaults on a <float_array> without its count attribute; FBX and 3DS were not fuzzed.
+// Truncated files of every format the tests can write are safe.
 #pragma once
 
 #include <cstdint>

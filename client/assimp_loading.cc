@@ -1,22 +1,23 @@
 #include "client/assimp_loading.h"
 
-#include <assimp/config.h>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
 #include <sys/stat.h>
 
-#include <assimp/Importer.hpp>
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
 #include <exception>
-#include <glm/mat4x4.hpp>
-#include <glm/vec4.hpp>
 #include <limits>
 #include <new>
 #include <unordered_set>
 #include <utility>
 #include <vector>
+
+#include <assimp/Importer.hpp>
+#include <assimp/config.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <glm/mat4x4.hpp>
+#include <glm/vec4.hpp>
 
 #include "client/assimp_hazards.h"
 

@@ -104,7 +104,8 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunLocal(const PlannedFile& fi
   out.passes = s.passes[0] + s.passes[1] + s.passes[2];
   out.solid = s.solid_voxels;
   out.where = s.backend;
-  for (const auto& [name, ms] : s.stage_ms) out.stage_ms.emplace_back(name, ms);
+  // The engine's own "total" is the voxelize stage here; "total" is the whole file's.
+  for (const auto& [name, ms] : s.stage_ms) out.stage_ms.emplace_back(name == "total" ? "voxelize" : name, ms);
   return out;
 }
 

@@ -348,22 +348,93 @@ TEST_F(AssimpLoadingTest, GarbageIsInvalidArgumentNamingTheFile) {
   EXPECT_EQ(LoadWithAssimp(dir_.string()).status().code(), StatusCode::kInvalidArgument);
 }
 
-TEST_F(AssimpLoadingTest, EveryTruncatedPrefixFailsCleanly) {
-  for (const auto& [name, bytes] :
-       {std::pair<std::string, std::string>{"cut.ply", BinaryPly(UnitCube())},
-        {"cut.glb", Glb(UnitCube())},
-        {"cut.stl", BinaryStl(UnitCube())}}) {
-    for (size_t n = 0; n < bytes.size(); ++n) {
-      StatusOr<Mesh> mesh = LoadWithAssimp(Write(name, bytes.substr(0, n)));
-      // Some prefixes are still valid files with fewer triangles; a clean outcome is all.
-      if (mesh.ok()) {
-        for (const glm::uvec3& t : mesh->triangles)
-          for (int c = 0; c < 3; ++c) ASSERT_LT(t[c], mesh->positions.size()) << name << " " << n;
-      } else {
-        EXPECT_EQ(mesh.status().code(), StatusCode::kInvalidArgument) << name << " " << n;
-      }
-    }
+// Files of every format we can write here, for the hostile-input tests.
+std::vector<std::pair<std::string, std::string>> AllFormats() {
+  return {{"cut.ply", AsciiPly(UnitCube())}, {"cut_binary.ply", BinaryPly(UnitCube())},
+          {"cut.stl", AsciiStl(UnitCube())}, {"cut_binary.stl", BinaryStl(UnitCube())},
+          {"cut.off", Off(UnitCube())},      {"cut.gltf", EmbeddedGltf(UnitCube())},
+          {"cut.glb", Glb(UnitCube())}};
+}
+
+// A clean outcome is all that is asked: some broken files still hold triangles.
+void ExpectCleanOutcome(const StatusOr<Mesh>& mesh, const std::string& what) {
+  if (mesh.ok()) {
+    for (const glm::uvec3& t : mesh->triangles)
+      for (int c = 0; c < 3; ++c) ASSERT_LT(t[c], mesh->positions.size()) << what;
+  } else {
+    EXPECT_EQ(mesh.status().code(), StatusCode::kInvalidArgument) << what;
   }
+}
+
+// Before the checks in assimp_hazards, Assimp hung on most PLY prefixes and aborted on some.
+TEST_F(AssimpLoadingTest, EveryTruncatedPrefixFailsCleanly) {
+  for (const auto& [name, bytes] : AllFormats())
+    for (size_t n = 0; n < bytes.size(); ++n)
+      ExpectCleanOutcome(LoadWithAssimp(Write(name, bytes.substr(0, n))),
+                         name + " cut at " + std::to_string(n));
+}
+
+// Collada is left out: Assimp 5.2.5 still hangs or crashes on some corrupted .dae files.
+TEST_F(AssimpLoadingTest, CorruptedBytesFailCleanly) {
+  uint32_t state = 2024;
+  auto next = [&state] { return state = state * 1664525u + 1013904223u; };
+  for (const auto& [name, bytes] : AllFormats())
+    for (int variant = 0; variant < 150; ++variant) {
+      std::string broken = bytes;
+      for (uint32_t k = next() % 4 + 1; k > 0; --k) {
+        const uint32_t r = next();
+        broken[(r >> 8) % broken.size()] =
+            (r & 1) ? char(next() >> 24) : "0123456789-.e \n"[r % 15];
+      }
+      ExpectCleanOutcome(LoadWithAssimp(Write(name, broken)),
+                         name + " variant " + std::to_string(variant));
+    }
+}
+
+void ExpectRejected(const StatusOr<Mesh>& mesh, const std::string& needle) {
+  ASSERT_FALSE(mesh.ok());
+  EXPECT_EQ(mesh.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(mesh.status().message().find(needle), std::string::npos) << mesh.status().message();
+}
+
+TEST_F(AssimpLoadingTest, PlyHeaderWithoutEndHeaderLineIsRejected) {
+  const std::string ply = AsciiPly(UnitCube());
+  const size_t end = ply.find("end_header");
+  ExpectRejected(LoadWithAssimp(Write("no_end.ply", ply.substr(0, end + 10))), "no end_header");
+  // end_header followed by anything but a line end used to segfault (binary) or hang (ASCII).
+  std::string glued = BinaryPly(UnitCube());
+  glued[glued.find("end_header") + 10] = '5';
+  ExpectRejected(LoadWithAssimp(Write("glued.ply", glued)), "no end_header");
+}
+
+TEST_F(AssimpLoadingTest, CountsBeyondTheFileAreRejectedBeforeAllocating) {
+  // Assimp sized its arrays by these counts first: 4.7 GB for the PLY, 9 GB for the OFF.
+  const std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 400000000\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n0000";
+  ExpectRejected(LoadWithAssimp(Write("huge.ply", ply)), "declares more values");
+  // 36 values (24 coordinates, 12 faces) cannot fit in 20 bytes.
+  const std::string truncated = BinaryPly(UnitCube());
+  ExpectRejected(
+      LoadWithAssimp(Write("short.ply", truncated.substr(0, truncated.find("end_header") + 31))),
+      "PLY data is truncated");
+  const std::string off = "OFF\n400000000 300000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  ExpectRejected(LoadWithAssimp(Write("huge.off", off)), "declares 400000000 vertices");
+}
+
+TEST_F(AssimpLoadingTest, GlbChunkPastTheEndIsRejected) {
+  std::string glb = Glb(UnitCube());
+  glb[15] = char(0xDC);  // the JSON chunk's length, high byte: Assimp hung on it
+  ExpectRejected(LoadWithAssimp(Write("long_chunk.glb", glb)), "runs past the end");
+  ExpectRejected(LoadWithAssimp(Write("short.glb", Glb(UnitCube()).substr(0, 100))),
+                 "the GLB header declares");
+}
+
+TEST_F(AssimpLoadingTest, PlyCutInsideTheVerticesDoesNotAbort) {
+  // Assimp makes faces with no index from it, on which its Triangulate step asserted.
+  const std::string ply = AsciiPly(UnitCube());
+  ExpectCleanOutcome(LoadWithAssimp(Write("cut_in_vertices.ply", ply.substr(0, ply.find("1 0 0")))),
+                     "cut in vertices");
 }
 
 TEST_F(AssimpLoadingTest, LoadMeshDispatchesByExtensionIgnoringCase) {

@@ -36,6 +36,16 @@ for name in teapot spider; do
     check "$name.$ext through the server == in-process" "cmp -s '$work/remote/$name.$ext' '$work/local/$name.$ext'"
   done
 done
+# The progress line: drawn on a terminal (a pty from script(1)), never into a file or with --quiet.
+cr=$(printf '\r')
+if command -v script > /dev/null; then
+  script -qec "'$voxelize' '$data/spider.obj' -o '$work/tty.binvox' -r 24 --server '$target'" /dev/null > "$work/tty.out"
+  check "a terminal gets the progress line" "grep -q '$cr\[#*\.*\] [01]/1' '$work/tty.out'"
+  script -qec "'$voxelize' '$data/spider.obj' -o '$work/tty.binvox' -r 24 --server '$target' --quiet" /dev/null > "$work/quiet.out"
+  check "--quiet draws nothing on a terminal" "[ ! -s '$work/quiet.out' ]"
+fi
+"$voxelize" "$data/spider.obj" -o "$work/file.binvox" -r 24 --server "$target" 2> "$work/file.err"
+check "stderr to a file: a summary line, no progress line" "grep -q 'spider.obj -> ' '$work/file.err' && ! grep -q '$cr' '$work/file.err'"
 stop_server
 
 # 2. A folder with good, corrupt and unsupported files; the server comes up 2 s after the batch.
