@@ -33,7 +33,7 @@ start_server() {
 }
 field() { python3 -c "import json,sys; r=json.load(open(sys.argv[1])); print($2)" "$1"; }
 
-echo "## Overhead at ${res}^3 ($(basename "$mesh"), CPU backend)" > "$out/service.md"
+echo "### Overhead at ${res}^3 ($(basename "$mesh"), CPU backend)" > "$out/service.md"
 ./build/bench/engine_bench "$mesh" -r "$res" --backend cpu --repeat 9 --json > "$out/inprocess.json"
 start_server -- --backend cpu --workers 1
 ./build/client/voxelize-load --target "$target" -c 1 -n 15 -r "$res" --format json "$mesh" > "$out/remote.json"
@@ -48,7 +48,7 @@ PY
 
 {
   echo
-  echo "## Throughput against workers (${tput_res}^3, 4 clients, $duration closed loop)"
+  echo "### Throughput against workers (${tput_res}^3, 4 clients, $duration closed loop)"
   echo
   echo "| backend | per worker | 1 worker (jobs/s) | 2 workers (jobs/s) | 2 / 1 |"
   echo "|---|---|---|---|---|"

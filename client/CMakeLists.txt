@@ -45,5 +45,5 @@ add_library(voxel_grpc_status STATIC grpc_status.cc)
 target_link_libraries(voxel_grpc_status PUBLIC voxel_common gRPC::grpc++)
 
 # The service's client library.
-add_library(voxel_client STATIC job_settings.cc voxelizer_client.cc)
+add_library(voxel_client STATIC health_check.cc job_settings.cc voxelizer_client.cc)
 target_link_libraries(voxel_client PUBLIC voxel_proto voxel_common voxel_grpc_status)

@@ -77,6 +77,11 @@ Engine (--local):
   --egl-device D      auto (hardware such as NVIDIA first, then Mesa's software device),
                       hardware, software, or an index of eglQueryDevicesEXT
 
+Health:
+  --health TARGET     only ask TARGET's grpc.health.v1 service: prints SERVING (exit 0) or
+                      NOT_SERVING / the error (exit 1); --deadline bounds it (default 5 s).
+                      The container's HEALTHCHECK runs this.
+
 Reporting:
   --quiet             no progress bar and no per-file summaries (errors still print)
   --stats             one JSON object per file on stdout (counts and stage timings)
@@ -160,6 +165,12 @@ const std::map<std::string, ValueFlag>& ValueFlags() {
       {"--grouping", Named<gpu::Grouping>(&gpu::ParseGrouping,
                                           [](CliOptions& o) { return &o.job.engine.grouping; },
                                           "must be adaptive or components")},
+      {"--health",
+       [](const std::string& v, CliOptions& o) -> std::optional<std::string> {
+         if (v.empty()) return "needs a gRPC target such as localhost:50051";
+         o.health_target = v;
+         return std::nullopt;
+       }},
       {"--server",
        [](const std::string& v, CliOptions& o) -> std::optional<std::string> {
          if (v.empty()) return "needs a gRPC target such as localhost:50051";
@@ -238,6 +249,11 @@ std::string LongName(const std::string& flag) {
 
 // Combinations no single flag can check.
 std::optional<std::string> CheckCombination(CliOptions& o) {
+  if (!o.health_target.empty()) {
+    if (!o.inputs.empty() || !o.outputs.empty() || !o.out_dir.empty())
+      return "--health takes no inputs or outputs";
+    return std::nullopt;
+  }
   if (o.inputs.empty()) return "an input mesh file or folder is required";
   if (o.outputs.empty() == o.out_dir.empty()) return "give -o OUT (one input) or --out-dir DIR";
   if (!o.outputs.empty()) {

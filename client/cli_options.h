@@ -28,6 +28,7 @@ struct CliOptions {
   bool stats = false;                  // one JSON object per file on stdout
   int position_bits = 0;               // upload quantization: 0 exact, -1 automatic, N bits
   gpu::BackendOptions backend;         // --local only
+  std::string health_target;           // --health: only check that server's health
   bool help = false;
 };
 

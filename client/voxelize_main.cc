@@ -7,7 +7,9 @@
 #include "client/batch_runner.h"
 #include "client/cli_options.h"
 #include "client/file_plan.h"
+#include "client/health_check.h"
 #include "client/progress_display.h"
+#include "client/voxelizer_client.h"
 
 namespace {
 
@@ -28,6 +30,20 @@ int main(int argc, char** argv) {
   if (options.help) {
     std::fputs(kCliUsage, stdout);
     return 0;
+  }
+  if (!options.health_target.empty()) {
+    const auto deadline = options.deadline.count() > 0 ? options.deadline : std::chrono::milliseconds(5000);
+    voxel::StatusOr<ServingStatus> health =
+        CheckHealth(MakeVoxelizerChannel(options.health_target), deadline);
+    if (!health.ok()) {
+      std::fprintf(stderr, "voxelize: %s: %s\n", options.health_target.c_str(),
+                   health.status().ToString().c_str());
+      return kExitFailed;
+    }
+    const bool serving = health.value() == ServingStatus::kServing;
+    std::printf("%s\n", serving ? "SERVING"
+                                 : health.value() == ServingStatus::kNotServing ? "NOT_SERVING" : "UNKNOWN");
+    return serving ? 0 : kExitFailed;
   }
 
   PlanRequest request;

@@ -5,7 +5,9 @@
 
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 namespace voxel::client {
 namespace {
@@ -92,6 +94,51 @@ TEST(BinvoxTest, RoundTripOfFullAndEmptyVolumesAcrossWordBoundaries) {
       std::remove(path.c_str());
     }
   }
+}
+
+// An independent reader, from the format's description only: header lines, then (value, count)
+// byte pairs over the voxels with x slowest, then z, then y fastest.
+TEST(BinvoxTest, IndependentReaderSeesEveryVoxel) {
+  const uint32_t d = 23;
+  const Grid grid = CubeGrid(d, {1.5, -2.0, 0.25}, 0.125);
+  BitVolume volume(grid.dims);
+  uint32_t state = 11;
+  for (uint32_t x = 0; x < d; ++x)
+    for (uint32_t y = 0; y < d; ++y)
+      for (uint32_t z = 0; z < d; ++z) {
+        state = state * 1664525u + 1013904223u;
+        if ((state >> 28) < 5 || (x + 2 * y + z) % 7 == 0) volume.Set(x, y, z);
+      }
+  const std::string path = TempPath("independent.binvox");
+  ASSERT_TRUE(WriteBinvox(path, volume, grid).ok());
+  const std::string bytes = ReadAll(path);
+  std::istringstream header(bytes.substr(0, bytes.find("data\n")));
+  std::string magic, word;
+  std::getline(header, magic);
+  EXPECT_EQ(magic, "#binvox 1");
+  uint32_t dims[3] = {0, 0, 0};
+  double translate[3] = {0, 0, 0}, scale = 0;
+  while (header >> word) {
+    if (word == "dim") header >> dims[0] >> dims[1] >> dims[2];
+    if (word == "translate") header >> translate[0] >> translate[1] >> translate[2];
+    if (word == "scale") header >> scale;
+  }
+  EXPECT_EQ(dims[0], d);
+  EXPECT_EQ(dims[2], d);
+  EXPECT_DOUBLE_EQ(translate[1], -2.0);
+  EXPECT_DOUBLE_EQ(scale, d * 0.125);
+  std::vector<bool> voxels;
+  for (size_t i = bytes.find("data\n") + 5; i + 1 < bytes.size(); i += 2)
+    voxels.insert(voxels.end(), uint8_t(bytes[i + 1]), bytes[i] != 0);
+  ASSERT_EQ(voxels.size(), size_t(d) * d * d);
+  size_t differing = 0;
+  for (uint32_t x = 0; x < d; ++x)
+    for (uint32_t z = 0; z < d; ++z)
+      for (uint32_t y = 0; y < d; ++y)
+        differing += voxels[(size_t(x) * d + z) * d + y] != volume.Get(x, y, z);
+  EXPECT_EQ(differing, 0u);
+  EXPECT_GT(volume.Count(), 1000u);
+  std::remove(path.c_str());
 }
 
 TEST(BinvoxTest, LongRunsAreSplitAt255) {

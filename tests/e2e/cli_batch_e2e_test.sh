@@ -36,6 +36,8 @@ for name in teapot spider; do
     check "$name.$ext through the server == in-process" "cmp -s '$work/remote/$name.$ext' '$work/local/$name.$ext'"
   done
 done
+check "--health says SERVING" "[ \"\$('$voxelize' --health '$target')\" = SERVING ]"
+
 # The progress line: drawn on a terminal (a pty from script(1)), never into a file or with --quiet.
 cr=$(printf '\r')
 if command -v script > /dev/null; then
@@ -47,6 +49,8 @@ fi
 "$voxelize" "$data/spider.obj" -o "$work/file.binvox" -r 24 --server "$target" 2> "$work/file.err"
 check "stderr to a file: a summary line, no progress line" "grep -q 'spider.obj -> ' '$work/file.err' && ! grep -q '$cr' '$work/file.err'"
 stop_server
+
+check "--health fails when nobody listens" "! '$voxelize' --health '$target' --deadline 1s 2> /dev/null"
 
 # 2. A folder with good, corrupt and unsupported files; the server comes up 2 s after the batch.
 mkdir -p "$work/in/sub"

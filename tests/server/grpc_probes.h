@@ -10,6 +10,8 @@
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 
+#include "client/health_check.h"
+
 namespace voxel::server::testing {
 
 inline std::string Flatten(const grpc::ByteBuffer& buffer) {
@@ -27,22 +29,14 @@ inline grpc::ByteBuffer Buffer(const std::string& bytes) {
 
 enum class Health { kUnknown, kServing, kNotServing, kCallFailed };
 
-// grpc.health.v1.Health/Check by hand (no generated health stubs ship with Debian's gRPC):
-// the request for the server as a whole is the empty message, and the reply is field 1
-// (status, a varint): 1 SERVING, 2 NOT_SERVING.
 inline Health CheckHealth(const std::shared_ptr<grpc::Channel>& channel) {
-  grpc::GenericStub stub(channel);
-  grpc::ClientContext context;
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
-  grpc::ByteBuffer request = Buffer(""), response;
-  std::promise<grpc::Status> done;
-  stub.UnaryCall(&context, "/grpc.health.v1.Health/Check", grpc::StubOptions(), &request,
-                 &response, [&](grpc::Status s) { done.set_value(std::move(s)); });
-  const grpc::Status status = done.get_future().get();
+  StatusOr<client::ServingStatus> status = client::CheckHealth(channel, std::chrono::seconds(5));
   if (!status.ok()) return Health::kCallFailed;
-  const std::string bytes = Flatten(response);
-  if (bytes.size() == 2 && bytes[0] == 0x08 && bytes[1] == 1) return Health::kServing;
-  if (bytes.size() == 2 && bytes[0] == 0x08 && bytes[1] == 2) return Health::kNotServing;
+  switch (status.value()) {
+    case client::ServingStatus::kServing: return Health::kServing;
+    case client::ServingStatus::kNotServing: return Health::kNotServing;
+    case client::ServingStatus::kUnknown: return Health::kUnknown;
+  }
   return Health::kUnknown;
 }
 
