@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The one list of Debian (bookworm) packages the project needs to build, test and run.
-# Idempotent: safe to run again; the Dockerfile reuses it.
+# Idempotent: safe to run again. `--build-only` installs just what the build needs (the
+# Dockerfile's builder stage); the default adds what the tests need (manifest checks, the
+# container test).
 set -euo pipefail
 
 packages=(
@@ -10,6 +12,15 @@ packages=(
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
   zlib1g-dev libpng-dev libassimp-dev
 )
+if [ "${1:-}" != --build-only ]; then
+  packages+=(
+    python3 python3-yaml yamllint  # deploy/ manifest checks
+    podman runc debootstrap        # deploy/container-test.sh
+  )
+  # Any kubectl renders the manifests; Debian's would clash with one installed otherwise
+  # (e.g. google-cloud-sdk's kubectl package owns /usr/bin/kubectl too).
+  command -v kubectl > /dev/null || packages+=(kubernetes-client)
+fi
 
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi

@@ -6,6 +6,8 @@
 # engine_tests: the context pool, the engine, GL vs CPU), Mesa's races suppressed. The gRPC
 # tests are left out: Debian's gRPC and Abseil are not instrumented, so TSan cannot see their
 # locks and reports races inside them.
+# Then (normal builds only) deploy/container-test.sh: the image is built and run for real with
+# podman or docker. CONTAINER_TEST=0 leaves it out.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -27,3 +29,6 @@ esac
 ctest_args=()
 [ "${SANITIZE:-0}" = thread ] && ctest_args=(-L tsan)
 ctest --test-dir "$build_dir" --output-on-failure -j "${JOBS:-2}" --timeout 600 "${ctest_args[@]}"
+if [ "${SANITIZE:-0}" = 0 ] && [ "${CONTAINER_TEST:-1}" != 0 ]; then
+  bash deploy/container-test.sh
+fi

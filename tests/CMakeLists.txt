@@ -112,3 +112,10 @@ add_test(NAME LoadEndToEnd
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/load_e2e_test.sh ${CMAKE_BINARY_DIR}
                  ${CMAKE_SOURCE_DIR}/tests/data)
 set_tests_properties(LoadEndToEnd PROPERTIES TIMEOUT 300)
+
+# deploy/ against the programs: rendered overlays, yamllint, ports, probes, flags, drain timeout.
+# Debian's python3 (with python3-yaml), not whatever python3 comes first on PATH.
+find_program(SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+add_test(NAME DeployManifests
+         COMMAND ${SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_manifests.py ${CMAKE_SOURCE_DIR}
+                 $<TARGET_FILE:voxelizer-server> $<TARGET_FILE:voxelize-load>)

@@ -1,0 +1,59 @@
+---
+apiVersion: apps/v1
+kind: Deployment
+metadata:
+  name: voxelizer
+spec:
+  replicas: 2
+  strategy:
+    type: RollingUpdate
+    rollingUpdate:
+      maxUnavailable: 0
+      maxSurge: 1
+  template:
+    spec:
+      # Above the server's drain timeout (VOXELIZER_DRAIN_TIMEOUT_MS, 30 s): SIGTERM stops new
+      # calls (health NOT_SERVING, so the readiness probe takes the pod out of the Services) and
+      # gives in-flight jobs that long before they are cancelled; the kubelet must not SIGKILL
+      # sooner.
+      terminationGracePeriodSeconds: 45
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+      containers:
+        - name: voxelizer
+          image: voxelizer
+          envFrom:
+            - configMapRef:
+                name: voxelizer-config
+          ports:
+            - name: grpc
+              containerPort: 50051
+              protocol: TCP
+          # grpc.health.v1: SERVING once the workers' contexts are up, NOT_SERVING while draining.
+          readinessProbe:
+            grpc:
+              port: 50051
+            initialDelaySeconds: 2
+            periodSeconds: 5
+            timeoutSeconds: 3
+            failureThreshold: 2
+          livenessProbe:
+            grpc:
+              port: 50051
+            initialDelaySeconds: 10
+            periodSeconds: 10
+            timeoutSeconds: 5
+            failureThreshold: 3
+          resources:
+            requests:
+              cpu: "2"
+              memory: 4Gi
+            limits:
+              memory: 8Gi
+          securityContext:
+            allowPrivilegeEscalation: false
+            readOnlyRootFilesystem: true
+            capabilities:
+              drop: ["ALL"]
