@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 namespace voxel {
@@ -55,10 +56,13 @@ StatusOr<Grid> FitGrid(const Box3& mesh_bounds, const GridOptions& options) {
   if (options.cubic) counts = glm::dvec3(std::max({counts.x, counts.y, counts.z}));
   for (int a = 0; a < 3; ++a) {
     const double n = counts[a] + 2.0 * options.padding;
-    if (n > options.max_dim)
-      return InvalidArgument("grid: axis " + std::string(1, "xyz"[a]) + " needs " +
-                             std::to_string(uint64_t(n)) + " voxels, over the limit of " +
-                             std::to_string(options.max_dim));
+    if (n > options.max_dim) {
+      // n can be far beyond any integer type (a voxel size of 1e-150): print it as a double.
+      char needs[32];
+      std::snprintf(needs, sizeof needs, "%.0f", n);
+      return InvalidArgument("grid: axis " + std::string(1, "xyz"[a]) + " needs " + needs +
+                             " voxels, over the limit of " + std::to_string(options.max_dim));
+    }
     grid.dims[a] = uint32_t(n);
     grid.origin[a] = center[a] - 0.5 * n * h;
   }

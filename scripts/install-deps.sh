@@ -2,7 +2,7 @@
 # The one list of Debian (bookworm) packages the project needs to build, test and run.
 # Idempotent: safe to run again. `--build-only` installs just what the build needs (the
 # Dockerfile's builder stage); the default adds what the tests need (manifest checks, the
-# container test).
+# container test); `--fuzz` adds clang and libFuzzer too (scripts/fuzz.sh).
 set -euo pipefail
 
 packages=(
@@ -20,6 +20,9 @@ if [ "${1:-}" != --build-only ]; then
   # Any kubectl renders the manifests; Debian's would clash with one installed otherwise
   # (e.g. google-cloud-sdk's kubectl package owns /usr/bin/kubectl too).
   command -v kubectl > /dev/null || packages+=(kubernetes-client)
+fi
+if [ "${1:-}" = --fuzz ]; then
+  packages+=(clang-14 libclang-rt-14-dev)
 fi
 
 SUDO=""

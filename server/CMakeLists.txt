@@ -15,6 +15,7 @@ add_library(voxel_server STATIC
   service.cc
   volume_chunker.cc
   voxelize_call.cc
+  wire_options.cc
 )
 target_link_libraries(voxel_server PUBLIC
   voxel_engine voxel_proto voxel_grpc_status gRPC::grpc++ gRPC::grpc++_reflection

@@ -8,6 +8,7 @@
 #include "common/rle.h"
 #include "server/mesh_decoding.h"
 #include "server/pool_job.h"
+#include "server/wire_options.h"
 
 namespace voxel::server {
 namespace {
@@ -31,28 +32,6 @@ std::shared_ptr<gpu::CancelToken> TokenFor(const grpc::CallbackServerContext& co
     return std::make_shared<gpu::CancelToken>();
   return std::make_shared<gpu::CancelToken>(
       Clock::now() + std::chrono::duration_cast<Clock::duration>(deadline - now));
-}
-
-RequestOptions CopyOptions(const v1::VoxelizeOptions& in) {
-  RequestOptions out;
-  out.resolution = in.resolution();
-  out.voxel_size = in.voxel_size();
-  if (in.has_bounds()) {
-    Box3 box;
-    box.min = {in.bounds().min().x(), in.bounds().min().y(), in.bounds().min().z()};
-    box.max = {in.bounds().max().x(), in.bounds().max().y(), in.bounds().max().z()};
-    box.empty = false;
-    out.bounds = box;
-  }
-  out.padding = in.padding();
-  out.mode = int(in.mode());
-  out.method = int(in.method());
-  out.vote = int(in.vote());
-  out.grouping = int(in.grouping());
-  out.disable_batching = in.disable_batching();
-  out.cubic = in.cubic();
-  out.label = in.label();
-  return out;
 }
 
 }  // namespace
@@ -103,7 +82,7 @@ void VoxelizeCall::HandleRequest() {
         FinishCall(InvalidArgument("options: sent twice; send exactly one options message, first"));
         return;
       }
-      options_ = CopyOptions(request_.options());
+      options_ = FromWireOptions(request_.options());
       break;
     case v1::VoxelizeRequest::kMeshChunk: {
       if (!options_) {

@@ -207,5 +207,20 @@ TEST(GridTest, TooManyVoxelsIsResourceExhausted) {
   EXPECT_TRUE(FitGrid(MakeBounds({0, 0, 0}, {1, 1, 1}), options).ok());
 }
 
+// Found by the request fuzzer: an axis needing ~1e161 voxels made the message's integer
+// conversion undefined behaviour (UBSan). It must be a plain INVALID_ARGUMENT.
+TEST(GridTest, AbsurdlyManyVoxelsOnAnAxisIsAnErrorNotAnOverflow) {
+  Box3 box;
+  box.Extend(glm::dvec3(-1.0));
+  box.Extend(glm::dvec3(1.0));
+  GridOptions options;
+  options.voxel_size = 1e-160;
+  StatusOr<Grid> grid = FitGrid(box, options);
+  ASSERT_FALSE(grid.ok());
+  EXPECT_EQ(grid.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(grid.status().message().find("axis x needs 2000000000"), std::string::npos)
+      << grid.status().message();
+}
+
 }  // namespace
 }  // namespace voxel
