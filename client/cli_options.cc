@@ -62,7 +62,7 @@ Method:
 Service:
   --deadline D        per attempt: seconds, or 500ms, 30s, 5m (default none)
   --retries N         further attempts after UNAVAILABLE or RESOURCE_EXHAUSTED, with
-                      exponential backoff and jitter (default 6, about 25 s in all)
+                      exponential backoff and jitter (default 6: about 16 s in all)
   -j, --jobs N        files in flight at once (default 1)
   --quantization-bits B
                       Draco position bits for upload: 0 (default) sends exact floats, so the

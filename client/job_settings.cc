@@ -4,6 +4,38 @@ namespace voxel::client {
 
 namespace v1 = ::voxelizer::v1;
 
+namespace {
+
+// proto3 `string` fields must hold UTF-8: protobuf for Go, Java or Python refuses to parse a
+// message that breaks this, and C++ logs an error for each one. Labels are file paths, which on
+// Linux may be any bytes: invalid sequences become '?'.
+std::string ValidUtf8(const std::string& text) {
+  std::string out;
+  for (size_t i = 0; i < text.size();) {
+    const unsigned char c = uint8_t(text[i]);
+    const size_t length = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+    bool valid = length > 0 && i + length <= text.size();
+    for (size_t k = 1; valid && k < length; ++k) valid = (uint8_t(text[i + k]) & 0xC0) == 0x80;
+    if (valid && length > 1) {
+      // Overlong forms, surrogates and code points past U+10FFFF are invalid UTF-8 too.
+      uint32_t cp = c & (0x7F >> length);
+      for (size_t k = 1; k < length; ++k) cp = (cp << 6) | (uint8_t(text[i + k]) & 0x3F);
+      static constexpr uint32_t kMin[] = {0, 0, 0x80, 0x800, 0x10000};
+      valid = cp >= kMin[length] && cp <= 0x10FFFF && !(cp >= 0xD800 && cp <= 0xDFFF);
+    }
+    if (valid) {
+      out.append(text, i, length);
+      i += length;
+    } else {
+      out += '?';
+      ++i;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 v1::VoxelizeOptions ToWireOptions(const JobSettings& settings, const std::string& label) {
   v1::VoxelizeOptions o;
   o.set_resolution(settings.resolution);
@@ -36,7 +68,7 @@ v1::VoxelizeOptions ToWireOptions(const JobSettings& settings, const std::string
   o.set_vote(e.vote == gpu::Vote::kPlain ? v1::VOTE_PLAIN : v1::VOTE_LEAK_AWARE);
   o.set_grouping(e.grouping == gpu::Grouping::kComponents ? v1::GROUPING_COMPONENTS
                                                           : v1::GROUPING_ADAPTIVE);
-  o.set_label(label);
+  o.set_label(ValidUtf8(label));
   return o;
 }
 

@@ -1,4 +1,5 @@
 #include "client/cli_options.h"
+#include "client/job_settings.h"
 
 #include <initializer_list>
 #include <string>
@@ -84,6 +85,19 @@ TEST(CliOptionsTest, HelpNeedsNothingElse) {
   ASSERT_TRUE(p.options) << p.error;
   EXPECT_TRUE(p.options->help);
   EXPECT_NE(std::string(kCliUsage).find("--skip-existing"), std::string::npos);
+}
+
+TEST(JobSettingsTest, LabelsBecomeValidUtf8) {
+  const JobSettings job;
+  EXPECT_EQ(ToWireOptions(job, "models/caf\xc3\xa9.obj").label(), "models/caf\xc3\xa9.obj");
+  // A Latin-1 file name, a lone continuation byte, a truncated sequence, an overlong '/', a
+  // surrogate: each invalid byte becomes '?'.
+  EXPECT_EQ(ToWireOptions(job, "caf\xe9.obj").label(), "caf?.obj");
+  EXPECT_EQ(ToWireOptions(job, "a\x80" "b").label(), "a?b");
+  EXPECT_EQ(ToWireOptions(job, "end\xe2\x82").label(), "end??");
+  EXPECT_EQ(ToWireOptions(job, "\xc0\xaf").label(), "??");
+  EXPECT_EQ(ToWireOptions(job, "\xed\xa0\x80").label(), "???");
+  EXPECT_EQ(ToWireOptions(job, "\xf0\x9f\x90\xae cow").label(), "\xf0\x9f\x90\xae cow");
 }
 
 }  // namespace
