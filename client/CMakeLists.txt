@@ -12,11 +12,9 @@ add_library(voxel_client_io STATIC
   volume_formats.cc
   vox_writer.cc
 )
-# voxel_engine for gpu/mesh_prep (PrepareMesh checks the upload encoding). It also brings
-# libEGL/libGL onto the link line, though upload_encoding uses no GL: mesh_prep.cc lives in
-# the engine library, not in a GL-free one of its own.
+# voxel_mesh_prep: the upload encoding checks faces and parts with the engine's own PrepareMesh.
 target_link_libraries(voxel_client_io PUBLIC voxel_common
-                      PRIVATE voxel_engine PNG::PNG assimp::assimp)
+                      PRIVATE voxel_mesh_prep PNG::PNG assimp::assimp)
 
 # The `voxelize` command's parts: flags, file plan, batch runner, retries, progress.
 add_library(voxel_cli STATIC

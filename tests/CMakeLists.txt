@@ -42,7 +42,8 @@ add_executable(client_tests
 )
 # draco::draco directly: the tests encode point clouds and position-less meshes themselves.
 # PNG::PNG directly: the tests read the previews back with libpng.
-# voxel_engine directly: the upload tests compare meshes through gpu::PrepareMesh.
+# voxel_engine directly: the upload tests compare meshes through gpu::PrepareMesh, and the CLI
+# tests run the engine.
 target_link_libraries(client_tests PRIVATE voxel_load voxel_cli voxel_client_io voxel_engine draco::draco PNG::PNG
                       GTest::gtest_main)
 target_compile_definitions(client_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")
