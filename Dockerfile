@@ -30,6 +30,7 @@ FROM debian:bookworm-slim
 # EGL and llvmpipe as the fallback device.
 RUN apt-get update && apt-get install -y --no-install-recommends \
       libgrpc++1.51 libprotobuf32 libdraco7 libassimp5 libpng16-16 libspdlog1.10 libfmt9 \
+      libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 \
       libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=builder /out/bin/ /usr/local/bin/

@@ -1,12 +1,14 @@
 # The service: everything but main() in one library, so that tests start a server in-process.
 find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
+find_package(prometheus-cpp CONFIG REQUIRED)
 
 add_library(voxel_server STATIC
   call_registry.cc
   job_queue.cc
   logging.cc
   mesh_decoding.cc
+  metrics.cc
   outcome_counters.cc
   pool_job.cc
   request_validation.cc
@@ -19,7 +21,7 @@ add_library(voxel_server STATIC
 )
 target_link_libraries(voxel_server PUBLIC
   voxel_engine voxel_proto voxel_grpc_status gRPC::grpc++ gRPC::grpc++_reflection
-  spdlog::spdlog fmt::fmt)
+  spdlog::spdlog fmt::fmt prometheus-cpp::pull)
 target_compile_definitions(voxel_server PRIVATE VOXEL_VERSION="${PROJECT_VERSION}")
 
 add_executable(voxelizer-server main.cc)

@@ -36,6 +36,11 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   admission.workers = config.workers;
   admission.memory_budget_bytes = config.memory_budget_bytes;
   server->queue_ = std::make_unique<JobQueue>(admission);
+  if (!config.metrics_listen.empty()) {
+    ASSIGN_OR_RETURN(server->metrics_, ServerMetrics::Start(config.metrics_listen, &server->outcomes_,
+                                                            server->queue_.get(), server->pool_.get()));
+    spdlog::info("metrics on http://{}/metrics (port {})", config.metrics_listen, server->metrics_->port());
+  }
 
   ServiceState state;
   state.request_limits.max_resolution = config.max_resolution;
@@ -47,6 +52,7 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   state.queue = server->queue_.get();
   state.calls = &server->calls_;
   state.outcomes = &server->outcomes_;
+  state.metrics = server->metrics_.get();
   state.started = std::chrono::steady_clock::now();
   ServerIdentity identity;
   identity.version = VOXEL_VERSION;

@@ -17,6 +17,7 @@
 #include "gpu/context_pool.h"
 #include "server/call_registry.h"
 #include "server/job_queue.h"
+#include "server/metrics.h"
 #include "server/outcome_counters.h"
 #include "server/server_config.h"
 #include "server/service.h"
@@ -41,6 +42,7 @@ class Server {
   Server& operator=(const Server&) = delete;
 
   int port() const { return port_; }
+  int metrics_port() const { return metrics_ ? metrics_->port() : 0; }  // 0: no metrics
   // Drains and stops (see above); returns when all is stopped. Later calls do nothing.
   void Shutdown(std::chrono::steady_clock::time_point deadline);
 
@@ -54,6 +56,7 @@ class Server {
   CallRegistry calls_;
   std::unique_ptr<JobQueue> queue_;
   std::unique_ptr<gpu::ContextPool> pool_;
+  std::unique_ptr<ServerMetrics> metrics_;  // after the sources it reads, so destroyed first
   std::unique_ptr<VoxelizerService> service_;
   std::unique_ptr<grpc::Server> grpc_server_;
   std::mutex shutdown_mutex_;

@@ -17,6 +17,7 @@ VOXELIZER_QUEUE_CAPACITY=32); a flag on the command line wins over the environme
 
   --listen ADDR              host:port to serve on (default 0.0.0.0:50051; port 0 picks one)
   --port-file PATH           write the bound port to PATH once serving
+  --metrics-listen ADDR      serve Prometheus metrics on http://ADDR/metrics (default off)
   --workers N                worker threads, one GPU context each (default 2)
   --queue-capacity N         jobs admitted beyond the running ones (default 16)
   --backend B                auto (GL on a hardware EGL device, else CPU) | gl | cpu
@@ -99,6 +100,12 @@ const std::vector<Option>& Options() {
       {"port-file",
        [](const std::string& v, ServerConfig* c) {
          c->port_file = v;
+         return Status::Ok();
+       }},
+      {"metrics-listen",
+       [](const std::string& v, ServerConfig* c) {
+         if (v.find(':') == std::string::npos) return InvalidArgument("needs host:port, got '" + v + "'");
+         c->metrics_listen = v;
          return Status::Ok();
        }},
       {"workers", Small(&ServerConfig::workers, 1, 256)},

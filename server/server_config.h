@@ -38,6 +38,7 @@ struct ServerConfig {
   std::string log_level = "info";  // trace debug info warn error critical off
   LogFormat log_format = LogFormat::kText;
   std::string port_file;  // when set, the bound port is written there once serving
+  std::string metrics_listen;  // host:port for Prometheus text on /metrics; empty: none
   bool help = false;      // --help: print usage, exit 0
 };
 

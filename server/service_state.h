@@ -8,6 +8,7 @@
 #include "server/call_registry.h"
 #include "server/job_queue.h"
 #include "server/mesh_decoding.h"
+#include "server/metrics.h"
 #include "server/outcome_counters.h"
 #include "server/request_validation.h"
 
@@ -22,6 +23,7 @@ struct ServiceState {
   JobQueue* queue = nullptr;
   CallRegistry* calls = nullptr;
   OutcomeCounters* outcomes = nullptr;
+  ServerMetrics* metrics = nullptr;  // null without --metrics-listen
   std::chrono::steady_clock::time_point started;
 };
 

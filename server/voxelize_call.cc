@@ -180,6 +180,7 @@ void VoxelizeCall::StartJob() {
 void VoxelizeCall::OnJobDone(StatusOr<gpu::VoxelizeResult> result, double queue_ms) {
   order_.Step();
   stage_ms_["queue"] = queue_ms;
+  if (state_.metrics != nullptr) state_.metrics->ObserveQueueWait(queue_ms / 1000.0);
   if (!result.ok()) {
     FinishCall(result.status());
     return;
@@ -280,6 +281,9 @@ void VoxelizeCall::FinishCall(const Status& given) {
   const grpc::Status grpc_status = client::ToGrpcStatus(status);
   state_.outcomes->Count(grpc_status.error_code());
   const double ms = MsBetween(start_, Clock::now());
+  if (state_.metrics != nullptr)
+    state_.metrics->ObserveCall(grpc_status.error_code(), ms / 1000.0,
+                                status.ok() ? grid_.VoxelCount() : 0);
   if (status.ok()) {
     spdlog::info("job={} finished OK in {:.1f} ms", job_id_, ms);
   } else if (status.code() == StatusCode::kInternal) {

@@ -79,6 +79,7 @@ gtest_discover_tests(service_tests DISCOVERY_TIMEOUT 60)
 # under SIGTERM, and the GL backend behind the service (skips without an EGL device).
 add_executable(server_tests
   server/drain_test.cc
+  server/metrics_test.cc
   server/job_queue_test.cc
   server/mesh_decoding_test.cc
   server/request_validation_test.cc

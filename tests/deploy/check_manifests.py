@@ -71,6 +71,11 @@ def main():
         check(names.get("grpc") == port, "%s: containerPort grpc == listen port %d" % (overlay, port))
         for probe in ("readinessProbe", "livenessProbe"):
             check(container[probe]["grpc"]["port"] == port, "%s: %s uses gRPC health on %d" % (overlay, probe, port))
+        metrics_port = port_of(config["VOXELIZER_METRICS_LISTEN"])
+        annotations = deployment["spec"]["template"]["metadata"].get("annotations", {})
+        check(names.get("metrics") == metrics_port and annotations.get("prometheus.io/scrape") == "true"
+              and annotations.get("prometheus.io/port") == str(metrics_port),
+              "%s: the metrics port %d is declared and annotated for scraping" % (overlay, metrics_port))
         drain_s = int(config["VOXELIZER_DRAIN_TIMEOUT_MS"]) / 1000.0
         check(pod["terminationGracePeriodSeconds"] > drain_s,
               "%s: terminationGracePeriodSeconds %s > drain timeout %.0f s" % (

@@ -11,6 +11,12 @@ spec:
       maxUnavailable: 0
       maxSurge: 1
   template:
+    metadata:
+      # Prometheus scrapes the server's /metrics (VOXELIZER_METRICS_LISTEN).
+      annotations:
+        prometheus.io/scrape: "true"
+        prometheus.io/port: "9090"
+        prometheus.io/path: /metrics
     spec:
       # Above the server's drain timeout (VOXELIZER_DRAIN_TIMEOUT_MS, 30 s): SIGTERM stops new
       # calls (health NOT_SERVING, so the readiness probe takes the pod out of the Services) and
@@ -30,6 +36,9 @@ spec:
           ports:
             - name: grpc
               containerPort: 50051
+              protocol: TCP
+            - name: metrics
+              containerPort: 9090
               protocol: TCP
           # grpc.health.v1: SERVING once the workers' contexts are up, NOT_SERVING while draining.
           readinessProbe:

@@ -1,0 +1,119 @@
+#include "server/metrics.h"
+
+#include <exception>
+#include <vector>
+
+#include <prometheus/collectable.h>
+#include <prometheus/counter.h>
+#include <prometheus/exposer.h>
+#include <prometheus/histogram.h>
+#include <prometheus/metric_family.h>
+#include <prometheus/registry.h>
+
+namespace voxel::server {
+namespace {
+
+// 5 ms .. ~80 s: a small job through a busy queue to a 1024^3 job on llvmpipe.
+const prometheus::Histogram::BucketBoundaries& LatencyBuckets() {
+  static const auto* buckets = new prometheus::Histogram::BucketBoundaries{
+      0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 20, 40, 80};
+  return *buckets;
+}
+
+prometheus::MetricFamily Family(const std::string& name, const std::string& help,
+                                prometheus::MetricType type) {
+  prometheus::MetricFamily family;
+  family.name = name;
+  family.help = help;
+  family.type = type;
+  return family;
+}
+
+}  // namespace
+
+class ServerMetrics::Snapshot : public prometheus::Collectable {
+ public:
+  Snapshot(const OutcomeCounters* outcomes, const JobQueue* queue, const gpu::ContextPool* pool)
+      : outcomes_(outcomes), queue_(queue), pool_(pool) {}
+
+  std::vector<prometheus::MetricFamily> Collect() const override {
+    std::vector<prometheus::MetricFamily> out;
+    prometheus::MetricFamily requests = Family(
+        "voxelizer_requests_total", "Finished calls by method and gRPC status code.",
+        prometheus::MetricType::Counter);
+    for (const auto& [code, n] : outcomes_->Snapshot()) {
+      prometheus::ClientMetric m;
+      m.label = {{"code", code}, {"method", "Voxelize"}};
+      m.counter.value = double(n);
+      requests.metric.push_back(m);
+    }
+    out.push_back(requests);
+    auto gauge = [&](const std::string& name, const std::string& help, double value) {
+      prometheus::MetricFamily f = Family(name, help, prometheus::MetricType::Gauge);
+      prometheus::ClientMetric m;
+      m.gauge.value = value;
+      f.metric.push_back(m);
+      out.push_back(f);
+    };
+    gauge("voxelizer_queue_depth", "Admitted jobs waiting for a worker.", double(queue_->queued()));
+    gauge("voxelizer_jobs_running", "Jobs on a worker now.", double(queue_->running()));
+    prometheus::MetricFamily rebuilds = Family(
+        "voxelizer_context_restarts_total", "Worker GPU contexts rebuilt after a failure.",
+        prometheus::MetricType::Counter);
+    prometheus::ClientMetric m;
+    m.counter.value = double(pool_->rebuilds());
+    rebuilds.metric.push_back(m);
+    out.push_back(rebuilds);
+    return out;
+  }
+
+ private:
+  const OutcomeCounters* outcomes_;
+  const JobQueue* queue_;
+  const gpu::ContextPool* pool_;
+};
+
+StatusOr<std::unique_ptr<ServerMetrics>> ServerMetrics::Start(const std::string& listen,
+                                                             const OutcomeCounters* outcomes,
+                                                             const JobQueue* queue,
+                                                             const gpu::ContextPool* pool) {
+  std::unique_ptr<ServerMetrics> metrics(new ServerMetrics());
+  metrics->registry_ = std::make_shared<prometheus::Registry>();
+  metrics->snapshot_ = std::make_shared<Snapshot>(outcomes, queue, pool);
+  metrics->queue_wait_ = &prometheus::BuildHistogram()
+                              .Name("voxelizer_queue_wait_seconds")
+                              .Help("Time admitted jobs waited for a worker.")
+                              .Register(*metrics->registry_)
+                              .Add({}, LatencyBuckets());
+  metrics->call_seconds_ = &prometheus::BuildHistogram()
+                                .Name("voxelizer_call_duration_seconds")
+                                .Help("Voxelize calls from start to end, by gRPC status code.")
+                                .Register(*metrics->registry_);
+  metrics->voxels_ = &prometheus::BuildCounter()
+                          .Name("voxelizer_voxels_total")
+                          .Help("Grid voxels of the volumes streamed to clients.")
+                          .Register(*metrics->registry_)
+                          .Add({});
+  try {
+    // CivetWeb throws when it cannot bind.
+    metrics->exposer_ = std::make_unique<prometheus::Exposer>(listen, 2);
+  } catch (const std::exception& e) {
+    return Unavailable("--metrics-listen " + listen + ": " + e.what());
+  }
+  metrics->exposer_->RegisterCollectable(metrics->registry_);
+  metrics->exposer_->RegisterCollectable(metrics->snapshot_);
+  const std::vector<int> ports = metrics->exposer_->GetListeningPorts();
+  metrics->port_ = ports.empty() ? 0 : ports.front();
+  return metrics;
+}
+
+ServerMetrics::~ServerMetrics() = default;
+
+void ServerMetrics::ObserveQueueWait(double seconds) { queue_wait_->Observe(seconds); }
+
+void ServerMetrics::ObserveCall(grpc::StatusCode code, double seconds, uint64_t voxels) {
+  call_seconds_->Add({{"code", GrpcCodeName(code)}}, LatencyBuckets()).Observe(seconds);
+  if (voxels > 0) voxels_->Increment(double(voxels));
+}
+
+}  // namespace voxel::server

@@ -1,0 +1,80 @@
+// --metrics-listen: Prometheus text on /metrics, scraped over plain HTTP as Prometheus would.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "tests/server/server_test_util.h"
+
+namespace voxel::server::testing {
+namespace {
+
+// GET /metrics on 127.0.0.1:port; the whole response (headers and body), or "" on failure.
+std::string Scrape(int port) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return "";
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(uint16_t(port));
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  std::string response;
+  if (connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0) {
+    const std::string request = "GET /metrics HTTP/1.0\r\nHost: localhost\r\n\r\n";
+    if (write(fd, request.data(), request.size()) == ssize_t(request.size())) {
+      char buffer[4096];
+      for (ssize_t n; (n = read(fd, buffer, sizeof buffer)) > 0;) response.append(buffer, size_t(n));
+    }
+  }
+  close(fd);
+  return response;
+}
+
+TEST(MetricsTest, ScrapeShowsCallsByCodeQueueLatencyVoxelsAndRestarts) {
+  ServerConfig config = TestConfig();
+  config.metrics_listen = "127.0.0.1:0";
+  TestServer t = StartServer(config);
+  ASSERT_TRUE(t.server);
+  ASSERT_GT(t.server->metrics_port(), 0);
+
+  const std::string sphere = EncodeDraco(TestSphere());
+  ASSERT_TRUE(t.client->Voxelize(sphere, Resolution(16), 30s).ok());
+  ASSERT_TRUE(t.client->Voxelize(sphere, Resolution(16), 30s).ok());
+  EXPECT_FALSE(t.client->Voxelize(sphere, Resolution(0), 30s).ok());
+
+  const std::string text = Scrape(t.server->metrics_port());
+  ASSERT_NE(text.find("200 OK"), std::string::npos) << text;
+  for (const char* line : {
+           "voxelizer_requests_total{code=\"OK\",method=\"Voxelize\"} 2",
+           "voxelizer_requests_total{code=\"INVALID_ARGUMENT\",method=\"Voxelize\"} 1",
+           "voxelizer_queue_depth 0",
+           "voxelizer_jobs_running 0",
+           "voxelizer_context_restarts_total 0",
+           "voxelizer_queue_wait_seconds_count 2",
+           "voxelizer_call_duration_seconds_count{code=\"OK\"} 2",
+           "voxelizer_call_duration_seconds_count{code=\"INVALID_ARGUMENT\"} 1",
+           "# TYPE voxelizer_call_duration_seconds histogram",
+       }) {
+    EXPECT_NE(text.find(line), std::string::npos) << "missing: " << line << "\n" << text;
+  }
+  // Two 16^3 grids streamed (the sphere's box is a cube).
+  EXPECT_NE(text.find("voxelizer_voxels_total 8192"), std::string::npos) << text;
+}
+
+TEST(MetricsTest, AnAddressInUseIsAClearError) {
+  ServerConfig config = TestConfig();
+  config.metrics_listen = "127.0.0.1:0";
+  TestServer first = StartServer(config);
+  ASSERT_TRUE(first.server);
+  config.metrics_listen = "127.0.0.1:" + std::to_string(first.server->metrics_port());
+  StatusOr<std::unique_ptr<Server>> second = Server::Start(config, {});
+  ASSERT_FALSE(second.ok());
+  EXPECT_EQ(second.status().code(), StatusCode::kUnavailable);
+  EXPECT_NE(second.status().message().find("--metrics-listen"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace voxel::server::testing
