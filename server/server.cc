@@ -103,9 +103,13 @@ void Server::Shutdown(std::chrono::steady_clock::time_point deadline) {
       spdlog::warn("drain timeout: cancelling {} calls still in flight", calls_.active());
       calls_.CancelAll();
     }
-    // Idle: nothing left to wait for. Otherwise the deadline has passed, and gRPC cancels the
-    // remaining calls at once; it returns when every call's OnDone has run.
-    grpc_server_->Shutdown(std::chrono::system_clock::now());
+    // Idle: every call has finished, but its last messages and status may still sit in the
+    // transport; a moment's grace lets gRPC flush them and close the connections cleanly (with
+    // no grace a client could see its finished call end in "connection reset"). Otherwise the
+    // deadline has passed, and gRPC cancels the remaining calls at once. Either way it returns
+    // when every call's OnDone has run.
+    grpc_server_->Shutdown(std::chrono::system_clock::now() +
+                           (idle ? std::chrono::seconds(1) : std::chrono::seconds(0)));
     grpc_server_->Wait();
   }
   pool_.reset();  // joins the workers; each destroys its context on its own thread
