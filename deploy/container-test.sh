@@ -56,9 +56,12 @@ start=$(date +%s)
 "${build[@]}" -t "$image" . > "$work/build.log" 2>&1 || { tail -40 "$work/build.log"; exit 1; }
 echo "container-test: built in $(( $(date +%s) - start )) s"
 
-port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
+port=$(free_port)
+metrics_port=$(free_port)
 target=127.0.0.1:$port
 "${run[@]}" -d --name "$name" -e VOXELIZER_LISTEN="$target" -e VOXELIZER_WORKERS=2 \
+  -e VOXELIZER_METRICS_LISTEN="127.0.0.1:$metrics_port" \
   -e VOXELIZER_BACKEND=cpu "$image" > /dev/null 2> "$work/run.err"  # podman: no systemd timers here
 client() { "${run[@]}" --rm --no-healthcheck -v "$work:/out" --entrypoint "$1" "$image" "${@:2}"; }
 chmod 777 "$work"
@@ -82,6 +85,9 @@ client voxelize-load --target "$target" -c 4 --duration 5s -r 48 --format json \
 cat "$work/load.json"
 check "voxelize-load in the image: calls made, zero errors" \
   "python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); sys.exit(0 if r[\"count\"] > 0 and r[\"errors\"] == 0 else 1)' '$work/load.json'"
+python3 -c 'import sys, urllib.request; sys.stdout.write(urllib.request.urlopen(sys.argv[1], timeout=5).read().decode())' \
+  "http://127.0.0.1:$metrics_port/metrics" > "$work/metrics.txt" || true
+check "the server's /metrics counts the calls" "grep -q 'voxelizer_requests_total{code=\"OK\",method=\"Voxelize\"}' '$work/metrics.txt'"
 if [ "$engine" = podman ]; then
   check "the image's HEALTHCHECK passes" "podman healthcheck run '$name' > /dev/null 2>&1"
 fi
