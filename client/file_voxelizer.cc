@@ -3,9 +3,6 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
-#include <map>
 #include <random>
 #include <thread>
 
@@ -39,18 +36,6 @@ using Clock = std::chrono::steady_clock;
 double MsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
-
-bool IsDraco(const std::string& path) {
-  const std::string ext = std::filesystem::path(path).extension().string();
-  return ext == ".drc" || ext == ".DRC";
-}
-
-StatusOr<std::string> ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return NotFound("cannot open " + path);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
 
 std::string Dims(const Grid& g) {
   return std::to_string(g.dims.x) + "x" + std::to_string(g.dims.y) + "x" + std::to_string(g.dims.z);
@@ -115,8 +100,8 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunRemote(const PlannedFile& f
   stage("load", -1.0);
   Clock::time_point t = Clock::now();
   std::string bytes;
-  if (IsDraco(file.input)) {
-    ASSIGN_OR_RETURN(bytes, ReadBytes(file.input));  // as it is: the user chose its encoding
+  if (IsDracoPath(file.input)) {
+    ASSIGN_OR_RETURN(bytes, ReadFileBytes(file.input));  // as it is: the user chose its encoding
     out.upload = std::to_string(bytes.size()) + " B .drc as given";
   } else {
     ASSIGN_OR_RETURN(const Mesh mesh, LoadMesh(file.input));

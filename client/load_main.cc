@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <optional>
 #include <string>
 #include <vector>
@@ -142,11 +140,8 @@ std::optional<std::string> Parse(int argc, char** argv, LoadCli* cli) {
 StatusOr<LoadTestMesh> ReadMesh(const std::string& path, uint32_t finest_resolution) {
   LoadTestMesh mesh;
   mesh.name = std::filesystem::path(path).filename().string();
-  const std::string ext = std::filesystem::path(path).extension().string();
-  if (ext == ".drc" || ext == ".DRC") {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) return NotFound("cannot open " + path);
-    mesh.draco.assign(std::istreambuf_iterator<char>(in), {});
+  if (IsDracoPath(path)) {
+    ASSIGN_OR_RETURN(mesh.draco, ReadFileBytes(path));
     return mesh;
   }
   ASSIGN_OR_RETURN(const Mesh loaded, LoadMesh(path));

@@ -28,24 +28,6 @@ bool IsAssimpExtension(std::string_view ext) {
          kAssimpExtensions.end();
 }
 
-StatusOr<std::string> ReadFile(const std::string& path) {
-  std::unique_ptr<FILE, int (*)(FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!file) {
-    const int err = errno;
-    std::string message = "cannot open " + path + ": " + std::strerror(err);
-    if (err == ENOENT || err == ENOTDIR) return NotFound(message);
-    return InvalidArgument(message);
-  }
-  struct stat info;
-  // fopen succeeds on a directory; reading it would fail with a less helpful message.
-  if (fstat(fileno(file.get()), &info) != 0 || !S_ISREG(info.st_mode))
-    return InvalidArgument("cannot read " + path + ": not a regular file");
-  std::string bytes(size_t(info.st_size), '\0');
-  const size_t got = std::fread(bytes.data(), 1, bytes.size(), file.get());
-  if (got != bytes.size() || std::ferror(file.get()))
-    return InvalidArgument("cannot read " + path + ": " + std::strerror(errno));
-  return bytes;
-}
 
 std::string LowerExtension(const std::string& path) {
   const size_t slash = path.find_last_of('/');
@@ -207,6 +189,27 @@ std::string_view MeshExtensionsList() {
   return ".obj .ply .stl .off .gltf .glb .fbx .dae .3ds .drc";
 }
 
+StatusOr<std::string> ReadFileBytes(const std::string& path) {
+  std::unique_ptr<FILE, int (*)(FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
+  if (!file) {
+    const int err = errno;
+    std::string message = "cannot open " + path + ": " + std::strerror(err);
+    if (err == ENOENT || err == ENOTDIR) return NotFound(message);
+    return InvalidArgument(message);
+  }
+  struct stat info;
+  // fopen succeeds on a directory; reading it would fail with a less helpful message.
+  if (fstat(fileno(file.get()), &info) != 0 || !S_ISREG(info.st_mode))
+    return InvalidArgument("cannot read " + path + ": not a regular file");
+  std::string bytes(size_t(info.st_size), '\0');
+  const size_t got = std::fread(bytes.data(), 1, bytes.size(), file.get());
+  if (got != bytes.size() || std::ferror(file.get()))
+    return InvalidArgument("cannot read " + path + ": " + std::strerror(errno));
+  return bytes;
+}
+
+bool IsDracoPath(const std::string& path) { return LowerExtension(path) == ".drc"; }
+
 StatusOr<Mesh> LoadMesh(const std::string& path) {
   const std::string ext = LowerExtension(path);
   if (IsAssimpExtension(ext)) return LoadWithAssimp(path);
@@ -214,7 +217,7 @@ StatusOr<Mesh> LoadMesh(const std::string& path) {
     return InvalidArgument("cannot load " + path + ": " +
                            (ext.empty() ? "no extension" : "unsupported mesh format '" + ext + "'") +
                            " (known: " + std::string(MeshExtensionsList()) + ")");
-  ASSIGN_OR_RETURN(const std::string bytes, ReadFile(path));
+  ASSIGN_OR_RETURN(const std::string bytes, ReadFileBytes(path));
   if (ext == ".obj") return ParseObj(bytes, path);
   StatusOr<Mesh> mesh =
       DecodeDracoMesh(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());

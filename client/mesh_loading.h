@@ -19,6 +19,13 @@ StatusOr<Mesh> LoadMesh(const std::string& path);
 // Whether LoadMesh knows the path's extension (case-insensitive); the file is not touched.
 bool IsMeshPath(const std::string& path);
 
+// Whether the path names a Draco file (".drc", any case): uploads send those as they are.
+bool IsDracoPath(const std::string& path);
+
+// The whole file. NOT_FOUND (no such file), INVALID_ARGUMENT (not a regular file, unreadable),
+// naming the path.
+StatusOr<std::string> ReadFileBytes(const std::string& path);
+
 // The extensions LoadMesh reads, space-separated (".obj .ply ... .drc"), for help texts.
 std::string_view MeshExtensionsList();
 

@@ -40,6 +40,15 @@ TEST(RetryPolicyTest, OnlyOverloadAndUnavailabilityAreRetryable) {
   EXPECT_FALSE(IsRetryable(Internal("checksum mismatch")));
 }
 
+// Everything written to `sink`; closes it.
+std::string ReadBackAndClose(std::FILE* sink) {
+  std::rewind(sink);
+  char text[256] = {};
+  const size_t n = std::fread(text, 1, sizeof text - 1, sink);
+  std::fclose(sink);
+  return std::string(text, n);
+}
+
 TEST(ProgressDisplayTest, RendersOverallAndFilesInFlightWithinTheWidth) {
   std::FILE* sink = std::tmpfile();
   ASSERT_NE(sink, nullptr);
@@ -60,11 +69,7 @@ TEST(ProgressDisplayTest, RendersOverallAndFilesInFlightWithinTheWidth) {
     display.PrintSummary("a summary");
     display.PrintError("an error");
   }
-  std::rewind(sink);
-  char text[256] = {};
-  const size_t n = std::fread(text, 1, sizeof text - 1, sink);
-  std::fclose(sink);
-  EXPECT_EQ(std::string(text, n), "a summary\nan error\n") << "not drawing: no status line";
+  EXPECT_EQ(ReadBackAndClose(sink), "a summary\nan error\n") << "not drawing: no status line";
 }
 
 TEST(ProgressDisplayTest, QuietPrintsErrorsButNotSummaries) {
@@ -75,11 +80,7 @@ TEST(ProgressDisplayTest, QuietPrintsErrorsButNotSummaries) {
     display.PrintSummary("a summary");
     display.PrintError("an error");
   }
-  std::rewind(sink);
-  char text[64] = {};
-  const size_t n = std::fread(text, 1, sizeof text - 1, sink);
-  std::fclose(sink);
-  EXPECT_EQ(std::string(text, n), "an error\n");
+  EXPECT_EQ(ReadBackAndClose(sink), "an error\n");
 }
 
 }  // namespace
