@@ -43,5 +43,6 @@ add_library(voxel_grpc_status STATIC grpc_status.cc)
 target_link_libraries(voxel_grpc_status PUBLIC voxel_common gRPC::grpc++)
 
 # The service's client library.
-add_library(voxel_client STATIC health_check.cc job_settings.cc voxelizer_client.cc)
+add_library(voxel_client STATIC channel_security.cc health_check.cc invalid_requests.cc job_settings.cc
+            voxelizer_client.cc)
 target_link_libraries(voxel_client PUBLIC voxel_proto voxel_common voxel_grpc_status)

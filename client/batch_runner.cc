@@ -11,7 +11,8 @@
 namespace voxel::client {
 
 BatchReport RunBatch(const std::vector<PlannedFile>& plan, const CliOptions& options,
-                     ProgressDisplay& display, FILE* stats_out) {
+                     const ClientCredentials& credentials, ProgressDisplay& display,
+                     FILE* stats_out) {
   std::vector<size_t> todo;
   std::vector<std::string> reasons(plan.size());  // non-empty: failed
   BatchReport report;
@@ -29,7 +30,7 @@ BatchReport RunBatch(const std::vector<PlannedFile>& plan, const CliOptions& opt
   }
 
   const unsigned workers = unsigned(std::max<size_t>(1, std::min<size_t>(options.jobs, todo.size())));
-  FileVoxelizer voxelizer(options, workers);
+  FileVoxelizer voxelizer(options, credentials, workers);
   std::atomic<size_t> next{0};
   std::mutex stats_mutex;
   auto work = [&](unsigned worker) {

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "client/channel_security.h"
 #include "client/cli_options.h"
 #include "client/file_plan.h"
 #include "client/progress_display.h"
@@ -23,8 +24,10 @@ struct BatchReport {
 };
 
 // --stats JSON lines go to `stats_out` (stdout), one per file as it ends.
+// `credentials`: for --server (LoadCredentials of options.security).
 BatchReport RunBatch(const std::vector<PlannedFile>& plan, const CliOptions& options,
-                     ProgressDisplay& display, FILE* stats_out);
+                     const ClientCredentials& credentials, ProgressDisplay& display,
+                     FILE* stats_out);
 
 // "3 files: 1 succeeded, 1 skipped (outputs exist), 1 failed:" then one line per failure.
 std::string FormatReport(const BatchReport& report);

@@ -77,6 +77,8 @@ Engine (--local):
   --egl-device D      auto (hardware such as NVIDIA first, then Mesa's software device),
                       hardware, software, or an index of eglQueryDevicesEXT
 
+Security (for --server and --health; see docs/reliability.md):
+)" VOXEL_CHANNEL_SECURITY_USAGE R"(
 Health:
   --health TARGET     only ask TARGET's grpc.health.v1 service: prints SERVING (exit 0) or
                       NOT_SERVING / the error (exit 1); --deadline bounds it (default 5 s).
@@ -108,8 +110,16 @@ ValueFlag Named(std::optional<T> (*parse)(std::string_view), T* (*field)(CliOpti
   };
 }
 
+std::map<std::string, ValueFlag>* WithSecurityFlags(std::map<std::string, ValueFlag>* flags) {
+  for (const std::string& name : SecurityValueFlags())
+    (*flags)[name] = [name](const std::string& v, CliOptions& o) {
+      return ApplySecurityFlag(name, v, &o.security);
+    };
+  return flags;
+}
+
 const std::map<std::string, ValueFlag>& ValueFlags() {
-  static const auto* flags = new std::map<std::string, ValueFlag>{
+  static const auto* flags = WithSecurityFlags(new std::map<std::string, ValueFlag>{
       {"--output",
        [](const std::string& v, CliOptions& o) -> std::optional<std::string> {
          if (v.empty()) return "needs an output file";
@@ -222,13 +232,14 @@ const std::map<std::string, ValueFlag>& ValueFlags() {
          o.backend.egl_device = v;
          return std::nullopt;
        }},
-  };
+  });
   return *flags;
 }
 
 const std::map<std::string, std::function<void(CliOptions&)>>& SwitchFlags() {
   static const auto* flags = new std::map<std::string, std::function<void(CliOptions&)>>{
       {"--local", [](CliOptions& o) { o.server.clear(); }},
+      {"--tls", [](CliOptions& o) { o.security.tls = true; }},
       {"--no-batching", [](CliOptions& o) { o.job.engine.batching = false; }},
       {"--cubic", [](CliOptions& o) { o.job.cubic = true; }},
       {"--skip-existing", [](CliOptions& o) { o.skip_existing = true; }},
@@ -249,6 +260,7 @@ std::string LongName(const std::string& flag) {
 
 // Combinations no single flag can check.
 std::optional<std::string> CheckCombination(CliOptions& o) {
+  if (std::optional<std::string> error = CheckSecurity(o.security)) return error;
   if (!o.health_target.empty()) {
     if (!o.inputs.empty() || !o.outputs.empty() || !o.out_dir.empty())
       return "--health takes no inputs or outputs";

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "client/channel_security.h"
 #include "client/job_settings.h"
 #include "client/volume_formats.h"
 #include "gpu/backend_factory.h"
@@ -20,6 +21,7 @@ struct CliOptions {
   std::vector<VolumeFormat> formats;   // --format (with --out-dir; default binvox)
   JobSettings job;
   std::string server;                  // gRPC target; empty: run in this process
+  ChannelSecurity security;            // for --server and --health
   std::chrono::milliseconds deadline{0};  // per attempt; 0: none
   int retries = 6;                     // further attempts after UNAVAILABLE / RESOURCE_EXHAUSTED
   unsigned jobs = 1;                   // files in flight

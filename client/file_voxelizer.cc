@@ -49,11 +49,13 @@ std::string FormatMs(double ms) {
 
 }  // namespace
 
-FileVoxelizer::FileVoxelizer(const CliOptions& options, unsigned workers)
+FileVoxelizer::FileVoxelizer(const CliOptions& options, const ClientCredentials& credentials,
+                             unsigned workers)
     : options_(options), engines_(workers) {
   retry_.max_retries = options.retries;
   if (!options.server.empty())
-    client_ = std::make_unique<VoxelizerClient>(MakeVoxelizerChannel(options.server));
+    client_ = std::make_unique<VoxelizerClient>(MakeChannel(options.server, credentials),
+                                                ClientLimits{}, credentials.bearer_token);
 }
 
 StatusOr<const gpu::Voxelizer*> FileVoxelizer::EngineFor(unsigned worker) {

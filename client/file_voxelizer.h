@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "client/channel_security.h"
 #include "client/cli_options.h"
 #include "client/file_plan.h"
 #include "client/retry_policy.h"
@@ -31,7 +32,7 @@ using StageFn = std::function<void(std::string_view stage, double fraction)>;
 
 class FileVoxelizer {
  public:
-  FileVoxelizer(const CliOptions& options, unsigned workers);
+  FileVoxelizer(const CliOptions& options, const ClientCredentials& credentials, unsigned workers);
 
   FileResult Run(const PlannedFile& file, unsigned worker, const StageFn& stage);
 

@@ -19,6 +19,8 @@ grpc::Status ToGrpcStatus(const Status& status) {
       return {grpc::StatusCode::FAILED_PRECONDITION, status.message()};
     case StatusCode::kInternal: return {grpc::StatusCode::INTERNAL, status.message()};
     case StatusCode::kUnavailable: return {grpc::StatusCode::UNAVAILABLE, status.message()};
+    case StatusCode::kUnauthenticated:
+      return {grpc::StatusCode::UNAUTHENTICATED, status.message()};
   }
   return {grpc::StatusCode::INTERNAL, "unmapped status code " +
                                           std::to_string(int(status.code())) + ": " +
@@ -43,8 +45,7 @@ Status FromGrpcStatus(const grpc::Status& status) {
       return {StatusCode::kFailedPrecondition, "ALREADY_EXISTS: " + m};
     case grpc::StatusCode::PERMISSION_DENIED:
       return {StatusCode::kFailedPrecondition, "PERMISSION_DENIED: " + m};
-    case grpc::StatusCode::UNAUTHENTICATED:
-      return {StatusCode::kFailedPrecondition, "UNAUTHENTICATED: " + m};
+    case grpc::StatusCode::UNAUTHENTICATED: return {StatusCode::kUnauthenticated, m};
     case grpc::StatusCode::UNIMPLEMENTED:
       return {StatusCode::kFailedPrecondition, "UNIMPLEMENTED: " + m};
     case grpc::StatusCode::UNKNOWN: return {StatusCode::kInternal, "UNKNOWN: " + m};

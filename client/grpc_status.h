@@ -14,7 +14,7 @@ grpc::Status ToGrpcStatus(const Status& status);
 // gRPC codes we have no equivalent for map to the one that says what the caller should do,
 // with the gRPC code name prefixed to the message so that nothing is lost:
 // ABORTED -> UNAVAILABLE (retry); OUT_OF_RANGE -> INVALID_ARGUMENT; ALREADY_EXISTS,
-// PERMISSION_DENIED, UNAUTHENTICATED, UNIMPLEMENTED -> FAILED_PRECONDITION (fix the setup);
+// PERMISSION_DENIED, UNIMPLEMENTED -> FAILED_PRECONDITION (fix the setup);
 // UNKNOWN, DATA_LOSS and anything else -> INTERNAL.
 Status FromGrpcStatus(const grpc::Status& status);
 

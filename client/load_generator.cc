@@ -5,6 +5,7 @@
 #include <mutex>
 #include <thread>
 
+#include "client/invalid_requests.h"
 #include "client/voxelizer_client.h"
 
 namespace voxel::client {
@@ -19,7 +20,9 @@ LoadRun RunLoad(const LoadPlan& plan, const std::vector<LoadTestMesh>& meshes) {
   std::vector<std::unique_ptr<VoxelizerClient>> clients;
   for (unsigned c = 0; c < std::max(1u, plan.connections); ++c)
     for (const std::string& target : plan.targets)
-      clients.push_back(std::make_unique<VoxelizerClient>(MakeVoxelizerChannel(target, /*own_connection=*/true)));
+      clients.push_back(std::make_unique<VoxelizerClient>(
+          MakeChannel(target, plan.credentials, /*own_connection=*/true), ClientLimits{},
+          plan.credentials.bearer_token));
 
   const Clock::time_point start = Clock::now();
   const Clock::time_point end = start + plan.duration;
@@ -40,6 +43,23 @@ LoadRun RunLoad(const LoadPlan& plan, const std::vector<LoadTestMesh>& meshes) {
     return plan.total > 0 || Clock::now() < end;
   };
 
+  // Made once per mesh, at the first resolution.
+  std::vector<std::vector<InvalidRequest>> invalid;
+  if (plan.invalid_fraction > 0) {
+    JobSettings job = plan.job;
+    job.resolution = plan.resolutions.front();
+    job.voxel_size = 0.0;
+    for (const LoadTestMesh& mesh : meshes)
+      invalid.push_back(MakeInvalidRequests(mesh.draco, ToWireOptions(job, "load invalid " + mesh.name)));
+  }
+  // Call i is invalid when floor((i + 1) f) passes an integer: evenly spread, f of them.
+  auto invalid_for = [&](uint64_t i) -> const InvalidRequest* {
+    const double f = plan.invalid_fraction;
+    if (invalid.empty() || uint64_t(double(i + 1) * f) == uint64_t(double(i) * f)) return nullptr;
+    const std::vector<InvalidRequest>& kinds = invalid[i % meshes.size()];
+    return &kinds[uint64_t(double(i) * f) % kinds.size()];
+  };
+
   auto work = [&]() {
     uint64_t i = 0;
     while (claim(&i)) {
@@ -48,11 +68,14 @@ LoadRun RunLoad(const LoadPlan& plan, const std::vector<LoadTestMesh>& meshes) {
       job.resolution = plan.resolutions[i % plan.resolutions.size()];
       job.voxel_size = 0.0;
       const VoxelizerClient& client = *clients[i % clients.size()];
+      const InvalidRequest* bad = invalid_for(i);
       CallRecord record;
-      record.upload_bytes = mesh.draco.size();
+      record.upload_bytes = bad ? bad->draco.size() : mesh.draco.size();
+      if (bad) record.expected = bad->expected;
       const Clock::time_point t = Clock::now();
       StatusOr<RemoteResult> result =
-          client.Voxelize(mesh.draco, ToWireOptions(job, "load " + mesh.name), plan.deadline);
+          bad ? client.Voxelize(bad->draco, bad->options, plan.deadline)
+              : client.Voxelize(mesh.draco, ToWireOptions(job, "load " + mesh.name), plan.deadline);
       record.latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - t).count();
       record.code = result.status().code();
       if (result.ok()) {

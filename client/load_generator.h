@@ -2,7 +2,8 @@
 // closed loop (each of `concurrency` workers starts its next call when the last one ends) or
 // open loop (calls started at `rps` per second, at most `concurrency` in flight), and records
 // every call. Every reply is verified by the client library (solid count and crc32 against
-// the server's summary); a mismatch is an INTERNAL error in the record.
+// the server's summary); a mismatch is an INTERNAL error in the record. Calls may mix in
+// requests the server must refuse (LoadPlan::invalid_fraction).
 #pragma once
 
 #include <chrono>
@@ -10,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "client/channel_security.h"
 #include "client/job_settings.h"
 #include "common/status.h"
 
@@ -30,11 +32,16 @@ struct LoadPlan {
   std::vector<uint32_t> resolutions{128};  // calls rotate over them
   std::chrono::milliseconds deadline{0};   // per call; 0: none
   JobSettings job;                   // resolution is taken from `resolutions`
+  ClientCredentials credentials;     // TLS and bearer token; default plaintext
+  // This fraction of the calls, spread evenly, sends a request the server must refuse
+  // (invalid_requests.h), rotating over the kinds; its expected code is recorded.
+  double invalid_fraction = 0.0;
 };
 
 struct CallRecord {
   double latency_ms = 0.0;
   StatusCode code = StatusCode::kOk;
+  StatusCode expected = StatusCode::kOk;  // not OK: an invalid request, sent on purpose
   std::string message;     // errors only
   uint64_t voxels = 0;     // grid voxels of a successful call
   uint64_t solid = 0;

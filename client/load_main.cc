@@ -38,12 +38,17 @@ takes the next mesh, round robin.
   --deadline D          per call (default none)
   --method M, --mode M  as for voxelize (default grouped, solid)
   --format F            text (default), json or csv, on stdout
+  --invalid-fraction F  this fraction of the calls sends a request the server must refuse
+                        (truncated or random uploads, bad options), rotating over the kinds;
+                        an error is then any status other than the expected one (default 0)
   --max-error-rate X    exit 1 when more than this fraction of calls failed (default 0)
   -h, --help            show this help
-)";
+Security:
+)" VOXEL_CHANNEL_SECURITY_USAGE;
 
 struct LoadCli {
   LoadPlan plan;
+  ChannelSecurity security;
   std::vector<std::string> inputs;
   std::string format = "text";
   double max_error_rate = 0.0;
@@ -66,6 +71,11 @@ std::optional<std::string> Parse(int argc, char** argv, LoadCli* cli) {
     }
     if (flag.empty() || flag[0] != '-') {
       cli->inputs.push_back(flag);
+      continue;
+    }
+    if (IsSecuritySwitch(flag)) {
+      if (value) return flag + ": takes no value";
+      cli->security.tls = true;
       continue;
     }
     if (!value) {
@@ -126,10 +136,17 @@ std::optional<std::string> Parse(int argc, char** argv, LoadCli* cli) {
       std::optional<double> x = ParseFinite(v);
       if (!x || *x < 0 || *x > 1) return bad("needs a fraction in 0..1");
       cli->max_error_rate = *x;
+    } else if (flag == "--invalid-fraction") {
+      std::optional<double> x = ParseFinite(v);
+      if (!x || *x < 0 || *x > 1) return bad("needs a fraction in 0..1");
+      plan.invalid_fraction = *x;
+    } else if (IsSecurityFlag(flag)) {
+      if (std::optional<std::string> need = ApplySecurityFlag(flag, v, &cli->security)) return bad(*need);
     } else {
       return "unknown argument '" + std::string(argv[i]) + "'";
     }
   }
+  if (std::optional<std::string> error = CheckSecurity(cli->security)) return error;
   if (plan.targets.empty()) return "--target is required";
   if (cli->inputs.empty()) return "at least one mesh is required";
   if (have_total && plan.duration.count() > 0) return "give --total or --duration, not both";
@@ -193,6 +210,12 @@ int main(int argc, char** argv) {
     std::fputs(kUsage, stdout);
     return 0;
   }
+  voxel::StatusOr<ClientCredentials> credentials = LoadCredentials(cli.security);
+  if (!credentials.ok()) {
+    std::fprintf(stderr, "voxelize-load: %s\n", credentials.status().message().c_str());
+    return 2;
+  }
+  cli.plan.credentials = std::move(credentials).value();
   const uint32_t finest = *std::max_element(cli.plan.resolutions.begin(), cli.plan.resolutions.end());
   voxel::StatusOr<std::vector<LoadTestMesh>> meshes = ReadMeshes(cli.inputs, finest);
   if (!meshes.ok()) {

@@ -33,9 +33,18 @@ LoadReport SummarizeLoad(const LoadRun& run) {
     upload += call.upload_bytes;
     if (call.code == StatusCode::kOk) {
       voxels += call.voxels;
-    } else {
+      ++r.verified;
+    }
+    if (call.expected != StatusCode::kOk) {
+      ++r.invalid_sent;
+      if (call.code == call.expected) ++r.invalid_refused;
+    }
+    if (call.code != call.expected) {
       ++r.errors;
-      ++r.error_messages[std::string(StatusCodeName(call.code)) + ": " + call.message];
+      ++r.error_messages[std::string(StatusCodeName(call.code)) + ": " + call.message +
+                         (call.expected == StatusCode::kOk
+                              ? ""
+                              : std::string(" (expected ") + StatusCodeName(call.expected) + ")")];
     }
   }
   r.error_rate = r.count == 0 ? 0.0 : double(r.errors) / double(r.count);
@@ -53,6 +62,10 @@ std::string FormatText(const LoadReport& r) {
   std::string t = "Summary:\n";
   t += "  Count:        " + std::to_string(r.count) + "\n";
   t += "  Errors:       " + std::to_string(r.errors) + " (" + Number(100.0 * r.error_rate) + " %)\n";
+  t += "  Verified:     " + std::to_string(r.verified) + " replies (crc32 and solid count)\n";
+  if (r.invalid_sent > 0)
+    t += "  Invalid:      " + std::to_string(r.invalid_sent) + " sent, " +
+         std::to_string(r.invalid_refused) + " refused as expected\n";
   t += "  Duration:     " + Number(r.duration_s) + " s\n";
   t += "  Throughput:   " + Number(r.rps) + " jobs/s, " + Number(r.voxels_per_s / 1e6) +
        " Mvoxels/s, " + Number(r.upload_mb_per_s) + " MB/s uploaded\n";
@@ -81,6 +94,9 @@ std::string FormatJson(const LoadReport& r) {
   std::string j = "{\"count\":" + std::to_string(r.count);
   j += ",\"errors\":" + std::to_string(r.errors);
   j += ",\"error_rate\":" + Number(r.error_rate);
+  j += ",\"verified\":" + std::to_string(r.verified);
+  j += ",\"invalid\":{\"sent\":" + std::to_string(r.invalid_sent) +
+       ",\"refused_as_expected\":" + std::to_string(r.invalid_refused) + "}";
   j += ",\"duration_s\":" + Number(r.duration_s);
   j += ",\"rps\":" + Number(r.rps);
   j += ",\"voxels_per_s\":" + Number(r.voxels_per_s);

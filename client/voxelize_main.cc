@@ -31,10 +31,15 @@ int main(int argc, char** argv) {
     std::fputs(kCliUsage, stdout);
     return 0;
   }
+  const voxel::StatusOr<ClientCredentials> credentials = LoadCredentials(options.security);
+  if (!credentials.ok()) {
+    std::fprintf(stderr, "voxelize: %s\n", credentials.status().message().c_str());
+    return kExitUsage;
+  }
   if (!options.health_target.empty()) {
     const auto deadline = options.deadline.count() > 0 ? options.deadline : std::chrono::milliseconds(5000);
     voxel::StatusOr<ServingStatus> health =
-        CheckHealth(MakeVoxelizerChannel(options.health_target), deadline);
+        CheckHealth(MakeChannel(options.health_target, credentials.value()), deadline);
     if (!health.ok()) {
       std::fprintf(stderr, "voxelize: %s: %s\n", options.health_target.c_str(),
                    health.status().ToString().c_str());
@@ -62,7 +67,7 @@ int main(int argc, char** argv) {
   {
     ProgressDisplay display(stderr, !options.quiet && IsInteractiveTerminal(stderr), !options.quiet,
                             plan->size());
-    report = RunBatch(plan.value(), options, display, stdout);
+    report = RunBatch(plan.value(), options, credentials.value(), display, stdout);
   }
   // One file: its summary or error has said it all; a batch ends with the whole story.
   const bool single = plan->size() == 1;

@@ -155,19 +155,31 @@ CallDetails DetailsOf(const grpc::ClientContext& context) {
 
 }  // namespace
 
-std::shared_ptr<grpc::Channel> MakeVoxelizerChannel(const std::string& target,
-                                                    bool own_connection) {
+std::shared_ptr<grpc::Channel> MakeVoxelizerChannel(
+    const std::string& target, bool own_connection,
+    std::shared_ptr<grpc::ChannelCredentials> credentials, const std::string& tls_server_name) {
   grpc::ChannelArguments args;
+  if (!tls_server_name.empty()) args.SetSslTargetNameOverride(tls_server_name);
   if (own_connection) args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
   args.SetLoadBalancingPolicyName("round_robin");
   args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 200);
   args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 200);
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 1000);
-  return grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
+  return grpc::CreateCustomChannel(
+      target, credentials ? std::move(credentials) : grpc::InsecureChannelCredentials(), args);
 }
 
-VoxelizerClient::VoxelizerClient(std::shared_ptr<grpc::Channel> channel, ClientLimits limits)
-    : channel_(std::move(channel)), stub_(v1::Voxelizer::NewStub(channel_)), limits_(limits) {}
+VoxelizerClient::VoxelizerClient(std::shared_ptr<grpc::Channel> channel, ClientLimits limits,
+                                 std::string bearer_token)
+    : channel_(std::move(channel)), stub_(v1::Voxelizer::NewStub(channel_)), limits_(limits),
+      authorization_(bearer_token.empty() ? std::string() : "Bearer " + bearer_token) {}
+
+// Metadata rather than gRPC call credentials: those are refused on plaintext channels, and a
+// token over plaintext is legitimate behind a TLS-terminating proxy or on a loopback test.
+void VoxelizerClient::Prepare(grpc::ClientContext* context, std::chrono::milliseconds deadline) const {
+  SetDeadline(context, deadline);
+  if (!authorization_.empty()) context->AddMetadata("authorization", authorization_);
+}
 
 void VoxelizerClient::PauseBeforeRetry(std::chrono::milliseconds pause) const {
   if (channel_->GetState(/*try_to_connect=*/false) == GRPC_CHANNEL_READY) {
@@ -185,7 +197,7 @@ StatusOr<RemoteResult> VoxelizerClient::Voxelize(std::string_view draco_bytes,
                                                  CallDetails* details) const {
   if (chunk_bytes == 0) return InvalidArgument("chunk_bytes must be > 0");
   grpc::ClientContext context;
-  SetDeadline(&context, deadline);
+  Prepare(&context, deadline);
   auto stream = stub_->Voxelize(&context);
 
   // Upload everything before reading: the server reads the whole upload before it answers, so
@@ -230,7 +242,7 @@ StatusOr<RemoteResult> VoxelizerClient::Voxelize(std::string_view draco_bytes,
 
 StatusOr<v1::ServerInfo> VoxelizerClient::GetServerInfo(std::chrono::milliseconds deadline) const {
   grpc::ClientContext context;
-  SetDeadline(&context, deadline);
+  Prepare(&context, deadline);
   v1::ServerInfo info;
   const grpc::Status status = stub_->GetServerInfo(&context, v1::GetServerInfoRequest(), &info);
   if (!status.ok()) return FromGrpcStatus(status);

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include <grpcpp/channel.h>
+#include <grpcpp/security/credentials.h>
 
 #include "common/bit_volume.h"
 #include "common/grid.h"
@@ -37,8 +38,11 @@ using ProgressFn = std::function<void(std::string_view stage, double fraction)>;
 // address a name resolves to (dns:///name:port spreads jobs over replicas), and reconnect
 // attempts at most ~1 s apart, so a restarted server is found again soon. `own_connection`:
 // its own TCP connections, not shared with other channels to the same target (load tests).
-std::shared_ptr<grpc::Channel> MakeVoxelizerChannel(const std::string& target,
-                                                    bool own_connection = false);
+// `credentials`: null for plaintext; `tls_server_name` overrides the name TLS verifies.
+std::shared_ptr<grpc::Channel> MakeVoxelizerChannel(
+    const std::string& target, bool own_connection = false,
+    std::shared_ptr<grpc::ChannelCredentials> credentials = nullptr,
+    const std::string& tls_server_name = "");
 
 // What a failed call said beyond its status: the pause the server asked for before a retry
 // (gRPC's grpc-retry-pushback-ms trailer), which it sends only when retrying can succeed.
@@ -56,7 +60,9 @@ struct ClientLimits {
 class VoxelizerClient {
  public:
   // The channel is shared; calls on one client may run from several threads at once.
-  explicit VoxelizerClient(std::shared_ptr<grpc::Channel> channel, ClientLimits limits = {});
+  // `bearer_token`, when not empty, is sent on every call as "authorization: Bearer <token>".
+  explicit VoxelizerClient(std::shared_ptr<grpc::Channel> channel, ClientLimits limits = {},
+                           std::string bearer_token = "");
 
   // One Voxelize call: the options, then `draco_bytes` in messages of at most `chunk_bytes`
   // (> 0), then reads the whole reply. `deadline` counts from the call; zero means none.
@@ -96,6 +102,8 @@ class VoxelizerClient {
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<voxelizer::v1::Voxelizer::Stub> stub_;
   ClientLimits limits_;
+  std::string authorization_;  // the metadata value; empty: none
+  void Prepare(grpc::ClientContext* context, std::chrono::milliseconds deadline) const;
 };
 
 }  // namespace voxel::client

@@ -16,6 +16,8 @@ if [ "${1:-}" != --build-only ]; then
   packages+=(
     python3 python3-yaml yamllint  # deploy/ manifest checks
     podman runc debootstrap        # deploy/container-test.sh
+    openssl                        # certificates for the TLS tests
+    procps                         # pkill: the soak test's clean-up
   )
   # Any kubectl renders the manifests; Debian's would clash with one installed otherwise
   # (e.g. google-cloud-sdk's kubectl package owns /usr/bin/kubectl too).

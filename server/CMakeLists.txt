@@ -4,6 +4,7 @@ find_package(fmt REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)
 
 add_library(voxel_server STATIC
+  bearer_tokens.cc
   call_registry.cc
   job_queue.cc
   logging.cc
@@ -13,6 +14,7 @@ add_library(voxel_server STATIC
   pool_job.cc
   request_validation.cc
   server.cc
+  server_credentials.cc
   server_config.cc
   service.cc
   volume_chunker.cc

@@ -33,20 +33,22 @@ prometheus::MetricFamily Family(const std::string& name, const std::string& help
 
 class ServerMetrics::Snapshot : public prometheus::Collectable {
  public:
-  Snapshot(const OutcomeCounters* outcomes, const JobQueue* queue, const gpu::ContextPool* pool)
-      : outcomes_(outcomes), queue_(queue), pool_(pool) {}
+  Snapshot(const OutcomeCounters* voxelize, const OutcomeCounters* info, const JobQueue* queue,
+           const gpu::ContextPool* pool)
+      : outcomes_{{{"Voxelize", voxelize}, {"GetServerInfo", info}}}, queue_(queue), pool_(pool) {}
 
   std::vector<prometheus::MetricFamily> Collect() const override {
     std::vector<prometheus::MetricFamily> out;
     prometheus::MetricFamily requests = Family(
         "voxelizer_requests_total", "Finished calls by method and gRPC status code.",
         prometheus::MetricType::Counter);
-    for (const auto& [code, n] : outcomes_->Snapshot()) {
-      prometheus::ClientMetric m;
-      m.label = {{"code", code}, {"method", "Voxelize"}};
-      m.counter.value = double(n);
-      requests.metric.push_back(m);
-    }
+    for (const auto& [method, counters] : outcomes_)
+      for (const auto& [code, n] : counters->Snapshot()) {
+        prometheus::ClientMetric m;
+        m.label = {{"code", code}, {"method", method}};
+        m.counter.value = double(n);
+        requests.metric.push_back(m);
+      }
     out.push_back(requests);
     auto gauge = [&](const std::string& name, const std::string& help, double value) {
       prometheus::MetricFamily f = Family(name, help, prometheus::MetricType::Gauge);
@@ -68,18 +70,19 @@ class ServerMetrics::Snapshot : public prometheus::Collectable {
   }
 
  private:
-  const OutcomeCounters* outcomes_;
+  const std::vector<std::pair<std::string, const OutcomeCounters*>> outcomes_;  // by method
   const JobQueue* queue_;
   const gpu::ContextPool* pool_;
 };
 
 StatusOr<std::unique_ptr<ServerMetrics>> ServerMetrics::Start(const std::string& listen,
-                                                             const OutcomeCounters* outcomes,
+                                                             const OutcomeCounters* voxelize_outcomes,
+                                                             const OutcomeCounters* info_outcomes,
                                                              const JobQueue* queue,
                                                              const gpu::ContextPool* pool) {
   std::unique_ptr<ServerMetrics> metrics(new ServerMetrics());
   metrics->registry_ = std::make_shared<prometheus::Registry>();
-  metrics->snapshot_ = std::make_shared<Snapshot>(outcomes, queue, pool);
+  metrics->snapshot_ = std::make_shared<Snapshot>(voxelize_outcomes, info_outcomes, queue, pool);
   metrics->queue_wait_ = &prometheus::BuildHistogram()
                               .Name("voxelizer_queue_wait_seconds")
                               .Help("Time admitted jobs waited for a worker.")

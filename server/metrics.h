@@ -30,7 +30,8 @@ class ServerMetrics {
   // Serves http://<listen>/metrics ("host:port"; port 0 picks one). The sources must outlive
   // this object. Errors: UNAVAILABLE when the address cannot be bound.
   static StatusOr<std::unique_ptr<ServerMetrics>> Start(const std::string& listen,
-                                                       const OutcomeCounters* outcomes,
+                                                       const OutcomeCounters* voxelize_outcomes,
+                                                       const OutcomeCounters* info_outcomes,
                                                        const JobQueue* queue,
                                                        const gpu::ContextPool* pool);
   ~ServerMetrics();

@@ -4,6 +4,7 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/spdlog.h>
 
+#include "server/server_credentials.h"
 #include "server/volume_chunker.h"
 
 #ifndef VOXEL_VERSION
@@ -20,6 +21,12 @@ constexpr char kServiceName[] = "voxelizer.v1.Voxelizer";
 
 StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, ServerHooks hooks) {
   std::unique_ptr<Server> server(new Server());
+  // Files first: a wrong path should not wait for the GPU contexts to be built.
+  ASSIGN_OR_RETURN(std::shared_ptr<grpc::ServerCredentials> credentials,
+                   MakeServerCredentials(config.tls));
+  if (!config.auth_token_file.empty()) {
+    ASSIGN_OR_RETURN(server->tokens_, BearerTokens::Load(config.auth_token_file));
+  }
 
   gpu::ContextPoolOptions pool_options;
   pool_options.workers = config.workers;
@@ -37,7 +44,7 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   admission.memory_budget_bytes = config.memory_budget_bytes;
   server->queue_ = std::make_unique<JobQueue>(admission);
   if (!config.metrics_listen.empty()) {
-    ASSIGN_OR_RETURN(server->metrics_, ServerMetrics::Start(config.metrics_listen, &server->outcomes_,
+    ASSIGN_OR_RETURN(server->metrics_, ServerMetrics::Start(config.metrics_listen, &server->outcomes_, &server->info_outcomes_,
                                                             server->queue_.get(), server->pool_.get()));
     spdlog::info("metrics on http://{}/metrics (port {})", config.metrics_listen, server->metrics_->port());
   }
@@ -52,6 +59,8 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   state.queue = server->queue_.get();
   state.calls = &server->calls_;
   state.outcomes = &server->outcomes_;
+  state.info_outcomes = &server->info_outcomes_;
+  state.tokens = server->tokens_.get();
   state.metrics = server->metrics_.get();
   state.started = std::chrono::steady_clock::now();
   ServerIdentity identity;
@@ -67,14 +76,18 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   // gRPC sets SO_REUSEPORT by default, which would let a second server silently share a fixed
   // port with this one.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
-  builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &server->port_);
+  builder.AddListeningPort(config.listen, credentials, &server->port_);
   builder.RegisterService(server->service_.get());
   server->grpc_server_ = builder.BuildAndStart();
   if (!server->grpc_server_ || server->port_ == 0)
-    return Unavailable("cannot listen on " + config.listen);
+    return Unavailable("cannot listen on " + config.listen +
+                       (config.tls.enabled() ? " (or the TLS certificate and key do not match)" : ""));
   server->SetServing(true);
-  spdlog::info("voxelizer-server {} serving on {} (port {})", VOXEL_VERSION, config.listen,
-               server->port_);
+  spdlog::info("voxelizer-server {} serving on {} (port {}), {}{}", VOXEL_VERSION, config.listen,
+               server->port_,
+               config.tls.client_ca.empty() ? (config.tls.enabled() ? "TLS" : "plaintext")
+                                            : "mutual TLS",
+               server->tokens_ ? ", bearer tokens required" : "");
   return server;
 }
 

@@ -15,6 +15,7 @@
 
 #include "common/status.h"
 #include "gpu/context_pool.h"
+#include "server/bearer_tokens.h"
 #include "server/call_registry.h"
 #include "server/job_queue.h"
 #include "server/metrics.h"
@@ -52,7 +53,9 @@ class Server {
 
   int port_ = 0;
   // Declared in the order of construction; destroyed in reverse, the gRPC server first.
-  OutcomeCounters outcomes_;
+  OutcomeCounters outcomes_;       // Voxelize
+  OutcomeCounters info_outcomes_;  // GetServerInfo
+  std::unique_ptr<BearerTokens> tokens_;
   CallRegistry calls_;
   std::unique_ptr<JobQueue> queue_;
   std::unique_ptr<gpu::ContextPool> pool_;

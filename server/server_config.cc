@@ -18,6 +18,12 @@ VOXELIZER_QUEUE_CAPACITY=32); a flag on the command line wins over the environme
   --listen ADDR              host:port to serve on (default 0.0.0.0:50051; port 0 picks one)
   --port-file PATH           write the bound port to PATH once serving
   --metrics-listen ADDR      serve Prometheus metrics on http://ADDR/metrics (default off)
+  --tls-cert PATH            serve TLS with this PEM certificate chain (with --tls-key)
+  --tls-key PATH             the PEM private key of --tls-cert
+  --tls-client-ca PATH       mutual TLS: require client certificates signed by these CAs
+  --auth-token-file PATH     require "authorization: Bearer <token>" on every Voxelizer call,
+                             tokens one per line; re-read when the file changes (health and
+                             reflection stay open)
   --workers N                worker threads, one GPU context each (default 2)
   --queue-capacity N         jobs admitted beyond the running ones (default 16)
   --backend B                auto (GL on a hardware EGL device, else CPU) | gl | cpu
@@ -88,6 +94,14 @@ std::function<Status(const std::string&, ServerConfig*)> Small(T ServerConfig::*
   };
 }
 
+std::function<Status(const std::string&, ServerConfig*)> Path(std::string& (*field)(ServerConfig&)) {
+  return [=](const std::string& v, ServerConfig* c) {
+    if (v.empty()) return InvalidArgument("needs a file path");
+    field(*c) = v;
+    return Status::Ok();
+  };
+}
+
 const std::vector<Option>& Options() {
   static const std::vector<Option> options = {
       {"listen",
@@ -108,6 +122,10 @@ const std::vector<Option>& Options() {
          c->metrics_listen = v;
          return Status::Ok();
        }},
+      {"tls-cert", Path([](ServerConfig& c) -> std::string& { return c.tls.cert; })},
+      {"tls-key", Path([](ServerConfig& c) -> std::string& { return c.tls.key; })},
+      {"tls-client-ca", Path([](ServerConfig& c) -> std::string& { return c.tls.client_ca; })},
+      {"auth-token-file", Path([](ServerConfig& c) -> std::string& { return c.auth_token_file; })},
       {"workers", Small(&ServerConfig::workers, 1, 256)},
       {"queue-capacity", Small(&ServerConfig::queue_capacity, 0, 1'000'000)},
       {"backend",

@@ -18,6 +18,14 @@ namespace voxel::server {
 
 enum class LogFormat { kText, kJson };
 
+// Paths of PEM files; all empty: plaintext (see server_credentials.h).
+struct TlsFiles {
+  std::string cert;       // certificate chain, the server's own first
+  std::string key;        // private key of that certificate
+  std::string client_ca;  // CA certificates that clients' certificates must chain to (mTLS)
+  bool enabled() const { return !cert.empty() || !key.empty() || !client_ca.empty(); }
+};
+
 struct ServerConfig {
   std::string listen = "0.0.0.0:50051";  // host:port; port 0 picks a free one (see port_file)
   size_t workers = 2;                    // worker threads, one GPU context each
@@ -39,6 +47,9 @@ struct ServerConfig {
   LogFormat log_format = LogFormat::kText;
   std::string port_file;  // when set, the bound port is written there once serving
   std::string metrics_listen;  // host:port for Prometheus text on /metrics; empty: none
+  TlsFiles tls;
+  // Bearer tokens every Voxelizer call must present (bearer_tokens.h); empty: no check.
+  std::string auth_token_file;
   bool help = false;      // --help: print usage, exit 0
 };
 

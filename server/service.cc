@@ -4,6 +4,7 @@
 #include <mutex>
 #include <random>
 
+#include "client/grpc_status.h"
 #include "server/voxelize_call.h"
 
 namespace voxel::server {
@@ -23,17 +24,36 @@ std::string NewJobId() {
   return text;
 }
 
+namespace {
+
+Status Authenticate(const BearerTokens* tokens, const grpc::CallbackServerContext& context) {
+  if (tokens == nullptr) return Status::Ok();
+  const auto& metadata = context.client_metadata();
+  const auto found = metadata.find("authorization");
+  if (found == metadata.end()) return tokens->Check(std::nullopt);
+  return tokens->Check(std::string_view(found->second.data(), found->second.size()));
+}
+
+}  // namespace
+
 VoxelizerService::VoxelizerService(const ServiceState& state, ServerIdentity identity)
     : state_(state), identity_(std::move(identity)) {}
 
 grpc::ServerBidiReactor<v1::VoxelizeRequest, v1::VoxelizeResponse>* VoxelizerService::Voxelize(
     grpc::CallbackServerContext* context) {
-  return new VoxelizeCall(context, state_, NewJobId());  // deletes itself in OnDone
+  // Deletes itself in OnDone.
+  return new VoxelizeCall(context, state_, NewJobId(), Authenticate(state_.tokens, *context));
 }
 
 grpc::ServerUnaryReactor* VoxelizerService::GetServerInfo(grpc::CallbackServerContext* context,
                                                           const v1::GetServerInfoRequest*,
                                                           v1::ServerInfo* info) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  if (Status auth = Authenticate(state_.tokens, *context); !auth.ok()) {
+    state_.info_outcomes->Count(grpc::StatusCode::UNAUTHENTICATED);
+    reactor->Finish(client::ToGrpcStatus(auth));
+    return reactor;
+  }
   info->set_version(identity_.version);
   for (const std::string& renderer : state_.pool->Renderers()) info->add_devices(renderer);
   info->set_workers(uint32_t(state_.pool->workers()));
@@ -50,7 +70,7 @@ grpc::ServerUnaryReactor* VoxelizerService::GetServerInfo(grpc::CallbackServerCo
     (*info->mutable_outcomes())[code] = count;
   info->set_uptime_s(
       std::chrono::duration<double>(std::chrono::steady_clock::now() - state_.started).count());
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  state_.info_outcomes->Count(grpc::StatusCode::OK);
   reactor->Finish(grpc::Status::OK);
   return reactor;
 }

@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "gpu/context_pool.h"
+#include "server/bearer_tokens.h"
 #include "server/call_registry.h"
 #include "server/job_queue.h"
 #include "server/mesh_decoding.h"
@@ -22,7 +23,9 @@ struct ServiceState {
   gpu::ContextPool* pool = nullptr;
   JobQueue* queue = nullptr;
   CallRegistry* calls = nullptr;
-  OutcomeCounters* outcomes = nullptr;
+  OutcomeCounters* outcomes = nullptr;       // Voxelize calls
+  OutcomeCounters* info_outcomes = nullptr;  // GetServerInfo calls
+  const BearerTokens* tokens = nullptr;      // null without --auth-token-file: no check
   ServerMetrics* metrics = nullptr;  // null without --metrics-listen
   std::chrono::steady_clock::time_point started;
 };

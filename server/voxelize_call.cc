@@ -37,9 +37,14 @@ std::shared_ptr<gpu::CancelToken> TokenFor(const grpc::CallbackServerContext& co
 }  // namespace
 
 VoxelizeCall::VoxelizeCall(grpc::CallbackServerContext* context, const ServiceState& state,
-                           std::string job_id)
+                           std::string job_id, const Status& admission)
     : context_(context), state_(state), job_id_(std::move(job_id)), start_(Clock::now()),
       token_(TokenFor(*context)) {
+  if (!admission.ok()) {
+    spdlog::warn("job={} refused for {}: {}", job_id_, context_->peer(), admission.message());
+    FinishCall(admission);
+    return;
+  }
   bool accepted = false;
   registration_ = state_.calls->Register(token_, &accepted);
   if (!accepted) {

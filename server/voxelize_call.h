@@ -42,8 +42,10 @@ class VoxelizeCall final
     : public grpc::ServerBidiReactor<voxelizer::v1::VoxelizeRequest,
                                      voxelizer::v1::VoxelizeResponse> {
  public:
+  // `admission`: the service's verdict on the caller (its credentials); not OK ends the call
+  // with it at once.
   VoxelizeCall(grpc::CallbackServerContext* context, const ServiceState& state,
-               std::string job_id);
+               std::string job_id, const Status& admission);
 
   void OnReadDone(bool ok) override;
   void OnWriteDone(bool ok) override;

@@ -78,7 +78,9 @@ gtest_discover_tests(service_tests DISCOVERY_TIMEOUT 60)
 # The server: unit tests of its parts, the service over 127.0.0.1, draining, the real binary
 # under SIGTERM, and the GL backend behind the service (skips without an EGL device).
 add_executable(server_tests
+  server/bearer_tokens_test.cc
   server/drain_test.cc
+  server/fault_injection_test.cc
   server/metrics_test.cc
   server/job_queue_test.cc
   server/mesh_decoding_test.cc
@@ -93,8 +95,9 @@ add_executable(server_tests
 # draco::draco directly: the tests encode their meshes (and point clouds) themselves.
 target_link_libraries(server_tests PRIVATE voxel_server voxel_client draco::draco GTest::gtest_main)
 target_compile_definitions(server_tests PRIVATE
-  VOXELIZER_SERVER_BINARY="$<TARGET_FILE:voxelizer-server>")
-add_dependencies(server_tests voxelizer-server)
+  VOXELIZER_SERVER_BINARY="$<TARGET_FILE:voxelizer-server>"
+  VOXELIZE_CLI_BINARY="$<TARGET_FILE:voxelize>")
+add_dependencies(server_tests voxelizer-server voxelize)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)
 
 # The command-line client against a real server process.
@@ -121,3 +124,23 @@ find_program(SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
 add_test(NAME DeployManifests
          COMMAND ${SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_manifests.py ${CMAKE_SOURCE_DIR}
                  $<TARGET_FILE:voxelizer-server> $<TARGET_FILE:voxelize-load>)
+
+# TLS, mutual TLS and bearer tokens between the real programs, with openssl-made certificates.
+add_test(NAME SecurityEndToEnd
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/security_e2e_test.sh ${CMAKE_BINARY_DIR}
+                 ${CMAKE_SOURCE_DIR}/tests/data)
+set_tests_properties(SecurityEndToEnd PROPERTIES TIMEOUT 300)
+
+# The soak's short form (60 s at saturation, valid and invalid calls, clients killed mid-call).
+# Alone: it saturates both cores by design, which would slow the timing-bound tests beside it.
+# Under ASan its RSS is reported, not judged (the allocator's quarantine grows by design).
+if(VOXEL_ASAN)
+  set(soak_check_memory 0)
+else()
+  set(soak_check_memory 1)
+endif()
+add_test(NAME SoakShort
+         COMMAND ${CMAKE_COMMAND} -E env SOAK_SECONDS=60 SOAK_CHECK_MEMORY=${soak_check_memory}
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/soak_test.sh ${CMAKE_BINARY_DIR}
+                 ${CMAKE_SOURCE_DIR}/tests/data)
+set_tests_properties(SoakShort PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

@@ -80,6 +80,50 @@ TEST(CliOptionsTest, UsageErrorsNameTheProblem) {
   }
 }
 
+TEST(CliOptionsTest, SecurityFlagsImplyTlsAndPairCertificateWithKey) {
+  ParsedCli p = Parse({"a.obj", "-o", "a.binvox", "-r", "8", "--server", "h:1", "--tls-ca", "ca.pem",
+                       "--tls-cert=c.pem", "--tls-key", "c.key", "--tls-server-name", "voxelizer",
+                       "--auth-token-file", "tokens"});
+  ASSERT_TRUE(p.options) << p.error;
+  const ChannelSecurity& s = p.options->security;
+  EXPECT_TRUE(s.tls);
+  EXPECT_EQ(s.ca_file, "ca.pem");
+  EXPECT_EQ(s.cert_file, "c.pem");
+  EXPECT_EQ(s.key_file, "c.key");
+  EXPECT_EQ(s.server_name, "voxelizer");
+  EXPECT_EQ(s.token_file, "tokens");
+
+  ParsedCli plain = Parse({"--health", "h:1", "--tls"});
+  ASSERT_TRUE(plain.options) << plain.error;
+  EXPECT_TRUE(plain.options->security.tls);
+  EXPECT_TRUE(plain.options->security.ca_file.empty()) << "system roots";
+  ParsedCli token_only = Parse({"--health", "h:1", "--auth-token-file", "t"});
+  ASSERT_TRUE(token_only.options) << token_only.error;
+  EXPECT_FALSE(token_only.options->security.tls) << "a token alone does not switch TLS on";
+
+  ParsedCli half = Parse({"--health", "h:1", "--tls-cert", "c.pem"});
+  EXPECT_FALSE(half.options);
+  EXPECT_NE(half.error.find("--tls-cert and --tls-key go together"), std::string::npos) << half.error;
+  ParsedCli empty = Parse({"--health", "h:1", "--tls-ca="});
+  EXPECT_FALSE(empty.options);
+  EXPECT_NE(empty.error.find("--tls-ca: needs a file path"), std::string::npos) << empty.error;
+}
+
+TEST(CliOptionsTest, LoadCredentialsNamesTheFileItCannotUse) {
+  ChannelSecurity s;
+  s.tls = true;
+  s.ca_file = "/nonexistent/ca.pem";
+  StatusOr<ClientCredentials> missing = LoadCredentials(s);
+  EXPECT_EQ(missing.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(missing.status().message().find("--tls-ca /nonexistent/ca.pem: cannot be read"),
+            std::string::npos) << missing.status().message();
+  ChannelSecurity none;
+  StatusOr<ClientCredentials> plaintext = LoadCredentials(none);
+  ASSERT_TRUE(plaintext.ok());
+  EXPECT_EQ(plaintext->channel, nullptr);
+  EXPECT_TRUE(plaintext->bearer_token.empty());
+}
+
 TEST(CliOptionsTest, HelpNeedsNothingElse) {
   ParsedCli p = Parse({"--help"});
   ASSERT_TRUE(p.options) << p.error;

@@ -9,7 +9,7 @@ TEST(GrpcStatusTest, EveryVoxelCodeRoundTripsWithItsMessage) {
   for (StatusCode code :
        {StatusCode::kCancelled, StatusCode::kInvalidArgument, StatusCode::kDeadlineExceeded,
         StatusCode::kNotFound, StatusCode::kResourceExhausted, StatusCode::kFailedPrecondition,
-        StatusCode::kInternal, StatusCode::kUnavailable}) {
+        StatusCode::kInternal, StatusCode::kUnavailable, StatusCode::kUnauthenticated}) {
     const grpc::Status g = ToGrpcStatus(Status(code, "field x: bad"));
     EXPECT_EQ(int(g.error_code()), int(code)) << StatusCodeName(code);
     EXPECT_EQ(g.error_message(), "field x: bad");
@@ -33,7 +33,6 @@ TEST(GrpcStatusTest, CodesWithoutAnEquivalentSayWhatToDoAndKeepTheirName) {
       {grpc::StatusCode::ALREADY_EXISTS, StatusCode::kFailedPrecondition, "ALREADY_EXISTS: "},
       {grpc::StatusCode::PERMISSION_DENIED, StatusCode::kFailedPrecondition,
        "PERMISSION_DENIED: "},
-      {grpc::StatusCode::UNAUTHENTICATED, StatusCode::kFailedPrecondition, "UNAUTHENTICATED: "},
       {grpc::StatusCode::UNIMPLEMENTED, StatusCode::kFailedPrecondition, "UNIMPLEMENTED: "},
       {grpc::StatusCode::UNKNOWN, StatusCode::kInternal, "UNKNOWN: "},
       {grpc::StatusCode::DATA_LOSS, StatusCode::kInternal, "DATA_LOSS: "},

@@ -1,3 +1,4 @@
+#include "client/invalid_requests.h"
 #include "client/load_report.h"
 
 #include <algorithm>
@@ -78,6 +79,46 @@ TEST(LoadReportTest, CountsCodesAndMessagesAndFormatsEveryKey) {
   EXPECT_NE(text.find("[2] RESOURCE_EXHAUSTED: queue full"), std::string::npos) << text;
   const std::string csv = FormatCsv(r);
   EXPECT_NE(csv.find("\n8,2,0.250,"), std::string::npos) << csv;
+}
+
+TEST(LoadReportTest, InvalidRequestsCountAsErrorsOnlyWhenRefusedWithAnotherCode) {
+  LoadRun run;
+  run.wall_s = 1.0;
+  CallRecord ok;
+  CallRecord refused;
+  refused.code = StatusCode::kInvalidArgument;
+  refused.expected = StatusCode::kInvalidArgument;
+  refused.message = "mesh_chunk: not a Draco mesh";
+  CallRecord accepted;  // an invalid request the server voxelized: a finding
+  accepted.expected = StatusCode::kInvalidArgument;
+  CallRecord crashed;  // an invalid request that broke the call
+  crashed.code = StatusCode::kUnavailable;
+  crashed.expected = StatusCode::kInvalidArgument;
+  crashed.message = "Socket closed";
+  run.calls = {ok, ok, refused, refused, refused, accepted, crashed};
+  const LoadReport r = SummarizeLoad(run);
+  EXPECT_EQ(r.count, 7u);
+  EXPECT_EQ(r.verified, 3u);  // the two valid calls and the accepted invalid one
+  EXPECT_EQ(r.invalid_sent, 5u);
+  EXPECT_EQ(r.invalid_refused, 3u);
+  EXPECT_EQ(r.errors, 2u);
+  EXPECT_EQ(r.error_messages.at("OK:  (expected INVALID_ARGUMENT)"), 1u);
+  EXPECT_EQ(r.error_messages.at("UNAVAILABLE: Socket closed (expected INVALID_ARGUMENT)"), 1u);
+  EXPECT_EQ(r.error_messages.count("INVALID_ARGUMENT: mesh_chunk: not a Draco mesh"), 0u);
+  const std::string json = FormatJson(r);
+  EXPECT_NE(json.find("\"invalid\":{\"sent\":5,\"refused_as_expected\":3}"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"verified\":3"), std::string::npos) << json;
+}
+
+// The server refusing each kind is VoxelizeServiceTest.EveryInvalidRequestKindGetsItsExpectedCode.
+TEST(InvalidRequestsTest, EveryKindExpectsInvalidArgumentAndIsDeterministic) {
+  voxelizer::v1::VoxelizeOptions options;
+  options.set_resolution(32);
+  const std::vector<InvalidRequest> kinds = MakeInvalidRequests(std::string(100, 'x'), options);
+  ASSERT_GE(kinds.size(), 8u);
+  for (const InvalidRequest& k : kinds) EXPECT_EQ(k.expected, StatusCode::kInvalidArgument) << k.name;
+  EXPECT_EQ(kinds[0].draco.size(), 50u) << kinds[0].name;
+  EXPECT_EQ(MakeInvalidRequests("abc", options)[1].draco, kinds[1].draco) << "deterministic";
 }
 
 }  // namespace

@@ -44,12 +44,14 @@ TEST(MetricsTest, ScrapeShowsCallsByCodeQueueLatencyVoxelsAndRestarts) {
   ASSERT_TRUE(t.client->Voxelize(sphere, Resolution(16), 30s).ok());
   ASSERT_TRUE(t.client->Voxelize(sphere, Resolution(16), 30s).ok());
   EXPECT_FALSE(t.client->Voxelize(sphere, Resolution(0), 30s).ok());
+  (void)t.Info();
 
   const std::string text = Scrape(t.server->metrics_port());
   ASSERT_NE(text.find("200 OK"), std::string::npos) << text;
   for (const char* line : {
            "voxelizer_requests_total{code=\"OK\",method=\"Voxelize\"} 2",
            "voxelizer_requests_total{code=\"INVALID_ARGUMENT\",method=\"Voxelize\"} 1",
+           "voxelizer_requests_total{code=\"OK\",method=\"GetServerInfo\"} 1",
            "voxelizer_queue_depth 0",
            "voxelizer_jobs_running 0",
            "voxelizer_context_restarts_total 0",

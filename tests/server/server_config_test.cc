@@ -44,6 +44,24 @@ TEST(ServerConfigTest, FlagsInBothSpellingsAndSizeSuffixes) {
   EXPECT_EQ(config->max_resolution, 512u);
 }
 
+TEST(ServerConfigTest, TlsAndTokenFilesFromFlagsAndEnvironment) {
+  StatusOr<ServerConfig> config = ParseServerConfig(
+      {"--tls-cert", "/certs/tls.crt", "--tls-key=/certs/tls.key"},
+      FakeEnv({{"VOXELIZER_TLS_CLIENT_CA", "/certs/ca.crt"},
+               {"VOXELIZER_AUTH_TOKEN_FILE", "/secrets/tokens"}}));
+  ASSERT_TRUE(config.ok()) << config.status().ToString();
+  EXPECT_EQ(config->tls.cert, "/certs/tls.crt");
+  EXPECT_EQ(config->tls.key, "/certs/tls.key");
+  EXPECT_EQ(config->tls.client_ca, "/certs/ca.crt");
+  EXPECT_TRUE(config->tls.enabled());
+  EXPECT_EQ(config->auth_token_file, "/secrets/tokens");
+  StatusOr<ServerConfig> plain = ParseServerConfig({}, FakeEnv({}));
+  ASSERT_TRUE(plain.ok());
+  EXPECT_FALSE(plain->tls.enabled());
+  EXPECT_TRUE(plain->auth_token_file.empty());
+  EXPECT_FALSE(ParseServerConfig({"--tls-cert="}, FakeEnv({})).ok()) << "an empty path";
+}
+
 TEST(ServerConfigTest, EnvironmentOverridesDefaultsAndFlagsOverrideEnvironment) {
   StatusOr<ServerConfig> config = ParseServerConfig(
       {"--workers=5"}, FakeEnv({{"VOXELIZER_WORKERS", "2"}, {"VOXELIZER_QUEUE_CAPACITY", "7"},

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "client/invalid_requests.h"
 #include "common/rle.h"
 #include "tests/gpu/context_pool_test_util.h"
 #include "tests/server/server_test_util.h"
@@ -170,6 +171,18 @@ TEST(VoxelizeServiceTest, BadInputsGetTheirStatusAndTheServerKeepsServing) {
       t.client->Voxelize(std::string(200 << 10, 'x'), Resolution(16), 30s, 16 << 10);
   EXPECT_EQ(big.status().code(), StatusCode::kResourceExhausted) << big.status().ToString();
   EXPECT_GE(t.Outcome("INVALID_ARGUMENT"), cases.size() - 1);
+}
+
+// The requests voxelize-load --invalid-fraction mixes in (the soak test's bad calls).
+TEST(VoxelizeServiceTest, EveryInvalidRequestKindGetsItsExpectedCode) {
+  TestServer t = StartServer(TestConfig());
+  ASSERT_TRUE(t.server);
+  const std::string sphere = EncodeDraco(TestSphere());
+  for (const client::InvalidRequest& bad : client::MakeInvalidRequests(sphere, Resolution(16))) {
+    StatusOr<client::RemoteResult> r = t.client->Voxelize(bad.draco, bad.options, 30s);
+    EXPECT_EQ(r.status().code(), bad.expected) << bad.name << ": " << r.status().ToString();
+  }
+  ExpectServes(t, sphere);
 }
 
 TEST(VoxelizeServiceTest, GridOverTheMemoryBudgetIsResourceExhausted) {

@@ -1,0 +1,109 @@
+#include "client/channel_security.h"
+
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "client/voxelizer_client.h"
+
+namespace voxel::client {
+namespace {
+
+StatusOr<std::string> ReadSmallFile(const std::string& flag, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return InvalidArgument(flag + " " + path + ": cannot be read");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+StatusOr<std::string> ReadPem(const std::string& flag, const std::string& path,
+                              const std::string& block) {
+  ASSIGN_OR_RETURN(std::string pem, ReadSmallFile(flag, path));
+  if (pem.find("-----BEGIN ") == std::string::npos || pem.find(block) == std::string::npos)
+    return InvalidArgument(flag + " " + path + ": no PEM " + block + " in the file");
+  return pem;
+}
+
+// The token file's format is the server's (one per line, '#' comments): the first token.
+StatusOr<std::string> ReadToken(const std::string& path) {
+  ASSIGN_OR_RETURN(const std::string text, ReadSmallFile("--auth-token-file", path));
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    const size_t begin = line.find_first_not_of(" \t\r");
+    if (begin == std::string::npos || line[begin] == '#') continue;
+    const size_t end = line.find_last_not_of(" \t\r");
+    return line.substr(begin, end - begin + 1);
+  }
+  return InvalidArgument("--auth-token-file " + path + ": no token in the file");
+}
+
+using Setter = std::string ChannelSecurity::*;
+const std::map<std::string, Setter>& PathFlags() {
+  static const auto* flags = new std::map<std::string, Setter>{
+      {"--tls-ca", &ChannelSecurity::ca_file},
+      {"--tls-cert", &ChannelSecurity::cert_file},
+      {"--tls-key", &ChannelSecurity::key_file},
+      {"--tls-server-name", &ChannelSecurity::server_name},
+      {"--auth-token-file", &ChannelSecurity::token_file},
+  };
+  return *flags;
+}
+
+}  // namespace
+
+bool IsSecuritySwitch(const std::string& flag) { return flag == "--tls"; }
+
+const std::vector<std::string>& SecurityValueFlags() {
+  static const auto* names = [] {
+    auto* v = new std::vector<std::string>;
+    for (const auto& [name, field] : PathFlags()) v->push_back(name);
+    return v;
+  }();
+  return *names;
+}
+
+bool IsSecurityFlag(const std::string& flag) { return PathFlags().count(flag) > 0; }
+
+std::optional<std::string> ApplySecurityFlag(const std::string& flag, const std::string& value,
+                                             ChannelSecurity* security) {
+  const auto found = PathFlags().find(flag);
+  if (found == PathFlags().end()) return "not a security flag";
+  if (value.empty()) return flag == "--tls-server-name" ? "needs a host name" : "needs a file path";
+  security->*(found->second) = value;
+  if (flag.rfind("--tls-", 0) == 0) security->tls = true;
+  return std::nullopt;
+}
+
+std::optional<std::string> CheckSecurity(const ChannelSecurity& s) {
+  if (s.cert_file.empty() != s.key_file.empty())
+    return "--tls-cert and --tls-key go together: give both or neither";
+  return std::nullopt;
+}
+
+StatusOr<ClientCredentials> LoadCredentials(const ChannelSecurity& security) {
+  ClientCredentials credentials;
+  if (!security.token_file.empty()) {
+    ASSIGN_OR_RETURN(credentials.bearer_token, ReadToken(security.token_file));
+  }
+  if (!security.tls) return credentials;
+  grpc::SslCredentialsOptions ssl;
+  if (!security.ca_file.empty()) {
+    ASSIGN_OR_RETURN(ssl.pem_root_certs, ReadPem("--tls-ca", security.ca_file, "CERTIFICATE"));
+  }
+  if (!security.cert_file.empty()) {
+    ASSIGN_OR_RETURN(ssl.pem_cert_chain, ReadPem("--tls-cert", security.cert_file, "CERTIFICATE"));
+    ASSIGN_OR_RETURN(ssl.pem_private_key, ReadPem("--tls-key", security.key_file, "PRIVATE KEY"));
+  }
+  credentials.channel = grpc::SslCredentials(ssl);
+  credentials.server_name = security.server_name;
+  return credentials;
+}
+
+std::shared_ptr<grpc::Channel> MakeChannel(const std::string& target,
+                                           const ClientCredentials& credentials,
+                                           bool own_connection) {
+  return MakeVoxelizerChannel(target, own_connection, credentials.channel, credentials.server_name);
+}
+
+}  // namespace voxel::client
