@@ -2,16 +2,21 @@
 # The test command: installs the Debian packages, builds, and runs every test (ctest).
 # On a machine without a GPU the GL tests run on Mesa's llvmpipe through headless EGL.
 # SANITIZE=1: ASan+UBSan build in build-asan/, every test, leaks checked (Mesa's suppressed).
-# SANITIZE=thread: TSan build in build-tsan/, only the tests labelled tsan (gl_tests and
-# engine_tests: the context pool, the engine, GL vs CPU), Mesa's races suppressed. The gRPC
-# tests are left out: Debian's gRPC and Abseil are not instrumented, so TSan cannot see their
-# locks and reports races inside them.
+# SANITIZE=thread: TSan build in build-tsan/ of the tests labelled tsan only (gl_tests,
+# engine_tests, server_tests: the context pool, the engine, GL vs CPU, the server and its
+# queue), with tests/server/tsan_grpc.supp: Mesa's races, and every report with a frame in
+# Debian's gRPC, protobuf or Abseil, which are not instrumented (TSan cannot see their locks;
+# see that file for what this leaves unchecked).
 # Then (normal builds only) deploy/container-test.sh: the image is built and run for real with
 # podman or docker. CONTAINER_TEST=0 leaves it out.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
-bash scripts/build.sh
+if [ "${SANITIZE:-0}" = thread ]; then
+  TARGETS=${TARGETS:-engine_tests gl_tests server_tests} bash scripts/build.sh
+else
+  bash scripts/build.sh
+fi
 build_dir=${BUILD_DIR:-build}
 case "${SANITIZE:-0}" in
   1)
@@ -23,7 +28,7 @@ case "${SANITIZE:-0}" in
     ;;
   thread)
     build_dir=${BUILD_DIR:-build-tsan}
-    export TSAN_OPTIONS="suppressions=$PWD/tests/tsan_mesa.supp:halt_on_error=1:second_deadlock_stack=1${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
+    export TSAN_OPTIONS="suppressions=$PWD/tests/server/tsan_grpc.supp:halt_on_error=1:second_deadlock_stack=1${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
     ;;
 esac
 ctest_args=()

@@ -57,7 +57,7 @@ add_executable(gl_tests
 )
 target_link_libraries(gl_tests PRIVATE voxel_engine voxel_client_io GTest::gtest_main)
 target_compile_definitions(gl_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")
-# Label tsan: the tests SANITIZE=thread bash scripts/test.sh runs (the pool and the engine).
+# Label tsan: the tests SANITIZE=thread bash scripts/test.sh runs (the pool, the engine, the server).
 gtest_discover_tests(gl_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS tsan)
 
 add_executable(engine_tests
@@ -98,7 +98,7 @@ target_compile_definitions(server_tests PRIVATE
   VOXELIZER_SERVER_BINARY="$<TARGET_FILE:voxelizer-server>"
   VOXELIZE_CLI_BINARY="$<TARGET_FILE:voxelize>")
 add_dependencies(server_tests voxelizer-server voxelize)
-gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tsan)
 
 # The command-line client against a real server process.
 add_test(NAME CliServerEndToEnd
