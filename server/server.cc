@@ -88,6 +88,11 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
                config.tls.client_ca.empty() ? (config.tls.enabled() ? "TLS" : "plaintext")
                                             : "mutual TLS",
                server->tokens_ ? ", bearer tokens required" : "");
+  // Allowed for a TLS-terminating proxy or mesh in front, but worth saying: anyone on the path
+  // can read the tokens otherwise.
+  if (server->tokens_ && !config.tls.enabled())
+    spdlog::warn("bearer tokens over plaintext: they travel in the clear unless a proxy in front "
+                 "terminates TLS (--tls-cert/--tls-key)");
   return server;
 }
 

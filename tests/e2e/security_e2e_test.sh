@@ -121,6 +121,8 @@ else fail "token: voxelize-load without a token: $(cat "$work/load.json")"; fi
 
 start_server --auth-token-file "$work/tokens"
 expect_ok "token: plaintext with a token" "127.0.0.1:$port" --auth-token-file "$work/good"
+grep -q "bearer tokens over plaintext" "$work/server.log" && pass "token: tokens over plaintext are warned about" ||
+  fail "token: no warning for tokens over plaintext: $(cat "$work/server.log")"
 if "$build/client/voxelize" --health "127.0.0.1:$port" > "$work/health" && grep -q SERVING "$work/health"; then
   pass "token: health stays open without a token"
 else fail "token: health without a token: $(cat "$work/health")"; fi

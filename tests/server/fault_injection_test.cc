@@ -17,10 +17,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <arpa/inet.h>
 #include <fcntl.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -42,6 +39,7 @@
 #include "server/job_queue.h"
 #include "server/mesh_decoding.h"
 #include "tests/gpu/context_pool_test_util.h"
+#include "tests/server/metrics_scrape.h"
 #include "tests/server/server_test_util.h"
 
 extern char** environ;
@@ -168,26 +166,6 @@ class HeldBackend final : public gpu::SliceBackend {
   bool first_pass_ = false;
 };
 
-// GET /metrics on 127.0.0.1:port: the whole response, or "" on failure.
-std::string Scrape(int port) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  if (fd < 0) return "";
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(uint16_t(port));
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  std::string response;
-  if (connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0) {
-    const std::string request = "GET /metrics HTTP/1.0\r\nHost: localhost\r\n\r\n";
-    if (write(fd, request.data(), request.size()) == ssize_t(request.size())) {
-      char buffer[4096];
-      for (ssize_t n; (n = read(fd, buffer, sizeof buffer)) > 0;) response.append(buffer, size_t(n));
-    }
-  }
-  close(fd);
-  return response;
-}
-
 std::vector<std::string> Devices(const TestServer& t) {
   const v1::ServerInfo info = t.Info();
   return {info.devices().begin(), info.devices().end()};
@@ -300,7 +278,7 @@ TEST(FaultInjectionTest, ContextCreationFailingAtStartLeavesTheOtherWorkerServin
   ASSERT_TRUE(Eventually([&] { return AllDevicesAre(t, "held cpu"); }))
       << "the failed worker never built its context";
   EXPECT_EQ(script->builds(), 3);  // two first attempts, one retry
-  EXPECT_NE(Scrape(t.server->metrics_port()).find("voxelizer_context_restarts_total 1"),
+  EXPECT_NE(ScrapeMetrics(t.server->metrics_port()).find("voxelizer_context_restarts_total 1"),
             std::string::npos);
 
   // Two jobs at once, each held by a worker, shows the rebuilt worker taking jobs too.
@@ -370,7 +348,7 @@ TEST(FaultInjectionTest, LostContextWhoseRebuildFailsTwiceRefusesCallsUntilItIsB
   ExpectEngineResult(t, EncodeDraco(MakeTorus({0, 0, 0}, 1.0, 0.35, 48, 16)), Resolution(40));
   EXPECT_EQ(script->builds(), 4);
   // Only a build that succeeds counts as a restart.
-  EXPECT_NE(Scrape(t.server->metrics_port()).find("voxelizer_context_restarts_total 1"),
+  EXPECT_NE(ScrapeMetrics(t.server->metrics_port()).find("voxelizer_context_restarts_total 1"),
             std::string::npos);
   EXPECT_EQ(t.Outcome("UNAVAILABLE"), 1u + kOutageCalls);
   EXPECT_EQ(t.Outcome("OK"), 3u);

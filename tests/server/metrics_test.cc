@@ -1,37 +1,13 @@
 // --metrics-listen: Prometheus text on /metrics, scraped over plain HTTP as Prometheus would.
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "tests/server/metrics_scrape.h"
 #include "tests/server/server_test_util.h"
 
 namespace voxel::server::testing {
 namespace {
-
-// GET /metrics on 127.0.0.1:port; the whole response (headers and body), or "" on failure.
-std::string Scrape(int port) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  if (fd < 0) return "";
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(uint16_t(port));
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  std::string response;
-  if (connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0) {
-    const std::string request = "GET /metrics HTTP/1.0\r\nHost: localhost\r\n\r\n";
-    if (write(fd, request.data(), request.size()) == ssize_t(request.size())) {
-      char buffer[4096];
-      for (ssize_t n; (n = read(fd, buffer, sizeof buffer)) > 0;) response.append(buffer, size_t(n));
-    }
-  }
-  close(fd);
-  return response;
-}
 
 TEST(MetricsTest, ScrapeShowsCallsByCodeQueueLatencyVoxelsAndRestarts) {
   ServerConfig config = TestConfig();
@@ -46,7 +22,7 @@ TEST(MetricsTest, ScrapeShowsCallsByCodeQueueLatencyVoxelsAndRestarts) {
   EXPECT_FALSE(t.client->Voxelize(sphere, Resolution(0), 30s).ok());
   (void)t.Info();
 
-  const std::string text = Scrape(t.server->metrics_port());
+  const std::string text = ScrapeMetrics(t.server->metrics_port());
   ASSERT_NE(text.find("200 OK"), std::string::npos) << text;
   for (const char* line : {
            "voxelizer_requests_total{code=\"OK\",method=\"Voxelize\"} 2",
