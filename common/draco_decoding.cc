@@ -25,6 +25,25 @@ const char* DracoCodeName(draco::Status::Code code) {
   return "UNKNOWN";
 }
 
+bool IsNumeric(draco::DataType type) {
+  switch (type) {
+    case draco::DT_INT8: case draco::DT_UINT8: case draco::DT_INT16: case draco::DT_UINT16:
+    case draco::DT_INT32: case draco::DT_UINT32: case draco::DT_INT64: case draco::DT_UINT64:
+    case draco::DT_FLOAT32: case draco::DT_FLOAT64:
+      return true;
+    default:
+      return false;
+  }
+}
+
+const char* DracoTypeName(draco::DataType type) {
+  switch (type) {
+    case draco::DT_BOOL: return "bool";
+    case draco::DT_INVALID: return "an invalid type";
+    default: return "an unknown type";
+  }
+}
+
 // Every Draco failure here stems from the bytes we were given, never from our own state.
 Status FromDraco(const draco::Status& status) {
   return InvalidArgument(std::string("draco: ") + DracoCodeName(status.code()) + ": " +
@@ -56,6 +75,11 @@ StatusOr<Mesh> DecodeDracoMesh(const uint8_t* data, size_t size) {
   if (position == nullptr) return InvalidArgument("draco: the mesh has no POSITION attribute");
   if (position->size() > std::numeric_limits<uint32_t>::max())
     return InvalidArgument("draco: too many positions");
+  // ConvertValue reads each component as its stored type: a bool byte other than 0 or 1 is
+  // undefined behaviour there (found by the fuzzer), and bools are no coordinates anyway.
+  if (!IsNumeric(position->data_type()))
+    return InvalidArgument("draco: POSITION values are stored as " +
+                           std::string(DracoTypeName(position->data_type())) + ", not as numbers");
 
   Mesh out;
   out.positions.resize(position->size());

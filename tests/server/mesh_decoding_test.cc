@@ -1,7 +1,10 @@
 #include "server/mesh_decoding.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -59,6 +62,33 @@ TEST(MeshDecodingTest, EveryTruncatedPrefixIsRejectedWithoutACrash) {
 
 TEST(MeshDecodingTest, PointCloudIsRejected) {
   ExpectRejected(testing::EncodePointCloud(), StatusCode::kInvalidArgument, "point cloud");
+}
+
+// Found by mesh_decoding_fuzzer: bool positions holding a byte other than 0 or 1 were read as
+// bool (undefined behaviour, UBSan's report). Bools are refused whatever their bytes; integer
+// positions are still numbers.
+TEST(MeshDecodingTest, BoolPositionsAreRejectedAndIntegerOnesDecoded) {
+  const std::string bools[3] = {std::string("\x02\x00\x01", 3), std::string("\x01\x02\x00", 3),
+                                std::string("\x00\x01\x02", 3)};
+  const std::string bool_mesh = testing::EncodeTriangleWithPositionType(draco::DT_BOOL, bools);
+  ASSERT_FALSE(bool_mesh.empty()) << "Draco refused to encode bool positions";
+  ExpectRejected(bool_mesh, StatusCode::kInvalidArgument, "POSITION values are stored as bool");
+
+  const uint8_t xyz[3][3] = {{0, 0, 0}, {4, 0, 0}, {0, 4, 1}};
+  std::string uint8s[3];
+  for (int v = 0; v < 3; ++v) uint8s[v] = std::string(reinterpret_cast<const char*>(xyz[v]), 3);
+  StatusOr<Mesh> mesh =
+      DecodeUploadedMesh(testing::EncodeTriangleWithPositionType(draco::DT_UINT8, uint8s), {});
+  ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
+  ASSERT_EQ(mesh->triangles.size(), 1u);
+  ASSERT_EQ(mesh->positions.size(), 3u);
+  std::vector<glm::vec3> got(mesh->positions.begin(), mesh->positions.end());
+  std::sort(got.begin(), got.end(), [](const glm::vec3& a, const glm::vec3& b) {
+    return std::tie(a.x, a.y, a.z) < std::tie(b.x, b.y, b.z);
+  });
+  EXPECT_EQ(got[0], glm::vec3(0, 0, 0));
+  EXPECT_EQ(got[1], glm::vec3(0, 4, 1));
+  EXPECT_EQ(got[2], glm::vec3(4, 0, 0));
 }
 
 TEST(MeshDecodingTest, MeshWithoutTrianglesIsRejected) {

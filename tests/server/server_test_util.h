@@ -52,6 +52,7 @@ inline std::string EncodeDraco(const Mesh& mesh, const DracoEncoding& how = {}) 
 }
 
 using voxel::testing::EncodePointCloud;
+using voxel::testing::EncodeTriangleWithPositionType;
 
 inline v1::VoxelizeOptions Resolution(uint32_t resolution) {
   v1::VoxelizeOptions options;
