@@ -43,6 +43,7 @@ find_package(glm REQUIRED)
 find_package(draco REQUIRED)
 find_package(assimp REQUIRED)  # Debian's libassimp-dev config: target assimp::assimp
 find_package(gRPC REQUIRED)
+find_package(OpenSSL REQUIRED)  # gRPC's own TLS library: the server checks its key pair with it
 find_package(ZLIB REQUIRED)
 find_package(PNG REQUIRED)
 

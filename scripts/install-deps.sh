@@ -9,7 +9,7 @@ packages=(
   build-essential cmake ninja-build pkg-config ccache
   libegl-dev libgl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri
   libglm-dev libdraco-dev draco libspdlog-dev libfmt-dev libgtest-dev libgmock-dev
-  libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
+  libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc libssl-dev
   zlib1g-dev libpng-dev libassimp-dev prometheus-cpp-dev
 )
 if [ "${1:-}" != --build-only ]; then

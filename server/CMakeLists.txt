@@ -23,7 +23,7 @@ add_library(voxel_server STATIC
 )
 target_link_libraries(voxel_server PUBLIC
   voxel_engine voxel_proto voxel_grpc_status gRPC::grpc++ gRPC::grpc++_reflection
-  spdlog::spdlog fmt::fmt prometheus-cpp::pull)
+  spdlog::spdlog fmt::fmt prometheus-cpp::pull OpenSSL::Crypto)
 target_compile_definitions(voxel_server PRIVATE VOXEL_VERSION="${PROJECT_VERSION}")
 
 add_executable(voxelizer-server main.cc)

@@ -21,6 +21,8 @@ VOXELIZER_QUEUE_CAPACITY=32); a flag on the command line wins over the environme
   --tls-cert PATH            serve TLS with this PEM certificate chain (with --tls-key)
   --tls-key PATH             the PEM private key of --tls-cert
   --tls-client-ca PATH       mutual TLS: require client certificates signed by these CAs
+  --tls-reload-seconds N     re-read the TLS files this often, for renewed certificates
+                             without a restart; 0 reads them once (default 60)
   --auth-token-file PATH     require "authorization: Bearer <token>" on every Voxelizer call,
                              tokens one per line; re-read when the file changes (health and
                              reflection stay open)
@@ -125,6 +127,13 @@ const std::vector<Option>& Options() {
       {"tls-cert", Path([](ServerConfig& c) -> std::string& { return c.tls.cert; })},
       {"tls-key", Path([](ServerConfig& c) -> std::string& { return c.tls.key; })},
       {"tls-client-ca", Path([](ServerConfig& c) -> std::string& { return c.tls.client_ca; })},
+      {"tls-reload-seconds",
+       [](const std::string& v, ServerConfig* c) {
+         std::optional<uint64_t> n = ParseUint64(v, false);
+         if (!n || *n > 86400) return InvalidArgument("needs seconds in [0, 86400], got '" + v + "'");
+         c->tls.reload_seconds = uint32_t(*n);
+         return Status::Ok();
+       }},
       {"auth-token-file", Path([](ServerConfig& c) -> std::string& { return c.auth_token_file; })},
       {"workers", Small(&ServerConfig::workers, 1, 256)},
       {"queue-capacity", Small(&ServerConfig::queue_capacity, 0, 1'000'000)},

@@ -23,6 +23,9 @@ struct TlsFiles {
   std::string cert;       // certificate chain, the server's own first
   std::string key;        // private key of that certificate
   std::string client_ca;  // CA certificates that clients' certificates must chain to (mTLS)
+  // How often the three files are re-read, so that renewed certificates are served without a
+  // restart; 0: read once, at start.
+  uint32_t reload_seconds = 60;
   bool enabled() const { return !cert.empty() || !key.empty() || !client_ca.empty(); }
 };
 

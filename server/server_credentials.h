@@ -1,6 +1,8 @@
 // The listening port's transport security, from --tls-cert/--tls-key/--tls-client-ca: plaintext
 // without them, TLS with a certificate and key, mutual TLS (every client must present a
-// certificate signed by the client CA) with a client CA too. The files are read once, at start.
+// certificate signed by the client CA) with a client CA too. The files are checked at start and,
+// with reload_seconds > 0, re-read by gRPC that often: a renewed certificate (cert-manager, a
+// rotated Kubernetes Secret) is served to new connections without a restart.
 #pragma once
 
 #include <memory>

@@ -34,6 +34,10 @@ sign server test-ca "subjectAltName=DNS:localhost,IP:127.0.0.1
 extendedKeyUsage=serverAuth"
 sign client test-ca "extendedKeyUsage=clientAuth"
 sign impostor other-ca "extendedKeyUsage=clientAuth"
+# The renewed server certificate of the rotation cases, from the other CA (so that which one the
+# server presents shows in which CA a client must trust).
+sign renewed other-ca "subjectAltName=DNS:localhost,IP:127.0.0.1
+extendedKeyUsage=serverAuth"
 
 # --- helpers -------------------------------------------------------------------------------
 start_server() {  # FLAGS...
@@ -99,6 +103,31 @@ expect_refused "mTLS: a client without a certificate is refused" "UNAVAILABLE" \
 expect_refused "mTLS: a certificate from another CA is refused" "UNAVAILABLE" \
   "localhost:$port" --tls-ca "$pki/test-ca.pem" --tls-cert "$pki/impostor.pem" --tls-key "$pki/impostor.key"
 
+# --- certificate rotation without a restart ------------------------------------------------
+# The server reads copies that the test replaces as a Secret update would (new files renamed in).
+live=$work/live
+mkdir -p "$live"
+cp "$pki/server.pem" "$live/cert.pem"; cp "$pki/server.key" "$live/key.pem"; cp "$pki/test-ca.pem" "$live/ca.pem"
+start_server --tls-cert "$live/cert.pem" --tls-key "$live/key.pem" --tls-client-ca "$live/ca.pem" \
+  --tls-reload-seconds 1
+client=(--tls-cert "$pki/client.pem" --tls-key "$pki/client.key")
+expect_ok "rotation: before, the first certificate" "localhost:$port" --tls-ca "$pki/test-ca.pem" "${client[@]}"
+cp "$pki/renewed.pem" "$live/cert.new"; cp "$pki/renewed.key" "$live/key.new"; cp "$pki/other-ca.pem" "$live/ca.new"
+mv "$live/key.new" "$live/key.pem"; mv "$live/cert.new" "$live/cert.pem"; mv "$live/ca.new" "$live/ca.pem"
+sleep 2.5
+expect_ok "rotation: the renewed certificate and client CA are used without a restart" "localhost:$port" \
+  --tls-ca "$pki/other-ca.pem" --tls-cert "$pki/impostor.pem" --tls-key "$pki/impostor.key"
+expect_refused "rotation: a client trusting only the old CA is refused" "UNAVAILABLE" "localhost:$port" \
+  --tls-ca "$pki/test-ca.pem" "${client[@]}"
+expect_refused "rotation: a client certificate from the old client CA is refused" "UNAVAILABLE" \
+  "localhost:$port" --tls-ca "$pki/other-ca.pem" "${client[@]}"
+start_server --tls-cert "$live/cert.pem" --tls-key "$live/key.pem" --tls-reload-seconds 0
+cp "$pki/server.pem" "$live/cert.new"; cp "$pki/server.key" "$live/key.new"
+mv "$live/key.new" "$live/key.pem"; mv "$live/cert.new" "$live/cert.pem"
+sleep 1.5
+expect_ok "rotation: --tls-reload-seconds 0 keeps the certificate read at start" "localhost:$port" \
+  --tls-ca "$pki/other-ca.pem"
+
 # --- bearer tokens (with mutual TLS, and over plaintext) -----------------------------------
 printf '# rotated monthly\nfirst-token-0123456789\n\nsecond-token-abcdef\n' > "$work/tokens"
 printf 'second-token-abcdef\n' > "$work/good"
@@ -157,6 +186,13 @@ start_error "start: a key file that is not PEM" "--tls-key .*no PEM PRIVATE KEY"
   --tls-cert "$pki/server.pem" --tls-key "$work/good"
 start_error "start: a missing certificate file" "--tls-cert .*cannot be read" \
   --tls-cert "$work/nothing.pem" --tls-key "$pki/server.key"
+start_error "start: a certificate whose key is another's" "--tls-key .* is not the private key of --tls-cert" \
+  --tls-cert "$pki/server.pem" --tls-key "$pki/client.key"
+openssl pkey -in "$pki/server.key" -aes256 -passout pass:secret -out "$pki/encrypted.key" 2> /dev/null
+start_error "start: a passphrase-protected key (and no prompt)" "--tls-key .*passphrase-protected key is not supported" \
+  --tls-cert "$pki/server.pem" --tls-key "$pki/encrypted.key"
+start_error "start: --tls-reload-seconds out of range" "--tls-reload-seconds.*needs seconds" \
+  --tls-cert "$pki/server.pem" --tls-key "$pki/server.key" --tls-reload-seconds 999999
 start_error "start: --tls-client-ca without a certificate" "--tls-client-ca needs" --tls-client-ca "$pki/test-ca.pem"
 : > "$work/empty-tokens"
 start_error "start: a token file without tokens" "--auth-token-file .*no token" --auth-token-file "$work/empty-tokens"

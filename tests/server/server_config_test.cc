@@ -60,6 +60,16 @@ TEST(ServerConfigTest, TlsAndTokenFilesFromFlagsAndEnvironment) {
   EXPECT_FALSE(plain->tls.enabled());
   EXPECT_TRUE(plain->auth_token_file.empty());
   EXPECT_FALSE(ParseServerConfig({"--tls-cert="}, FakeEnv({})).ok()) << "an empty path";
+
+  EXPECT_EQ(plain->tls.reload_seconds, 60u);
+  StatusOr<ServerConfig> reload = ParseServerConfig(
+      {"--tls-reload-seconds", "0"}, FakeEnv({{"VOXELIZER_TLS_RELOAD_SECONDS", "5"}}));
+  ASSERT_TRUE(reload.ok()) << reload.status().ToString();
+  EXPECT_EQ(reload->tls.reload_seconds, 0u) << "the flag wins over the environment";
+  StatusOr<ServerConfig> too_slow = ParseServerConfig({"--tls-reload-seconds=86401"}, FakeEnv({}));
+  ASSERT_FALSE(too_slow.ok());
+  EXPECT_NE(too_slow.status().message().find("--tls-reload-seconds"), std::string::npos)
+      << too_slow.status().message();
 }
 
 TEST(ServerConfigTest, EnvironmentOverridesDefaultsAndFlagsOverrideEnvironment) {
