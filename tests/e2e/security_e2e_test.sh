@@ -9,8 +9,19 @@ build=$1
 data=$2
 work=$(mktemp -d)
 server_pid=""
+server_exit_failures=0
+# A server must exit 0 on SIGTERM (under ASan, a leak report at exit makes that non-zero).
 stop_server() {
-  if [ -n "$server_pid" ]; then kill -TERM "$server_pid" 2>/dev/null || true; wait "$server_pid" 2>/dev/null || true; fi
+  if [ -n "$server_pid" ]; then
+    kill -TERM "$server_pid" 2>/dev/null || true
+    local rc=0
+    wait "$server_pid" 2>/dev/null || rc=$?
+    if [ "$rc" != 0 ]; then
+      echo "FAIL: the server exited $rc after SIGTERM:"
+      tail -30 "$work/server.log"
+      server_exit_failures=$((server_exit_failures + 1))
+    fi
+  fi
   server_pid=""
 }
 trap 'stop_server; rm -rf "$work"' EXIT
@@ -201,5 +212,5 @@ if "$build/client/voxelize" "$data/teapot.obj" -o "$work/x.binvox" -r 8 --server
 elif grep -q -- "--tls-cert and --tls-key go together" "$work/err"; then pass "client: --tls-cert without --tls-key"
 else fail "client: --tls-cert without --tls-key: $(cat "$work/err")"; fi
 
-echo "$passed passed, $failed failed"
-[ "$failed" = 0 ]
+echo "$passed passed, $failed failed, $server_exit_failures servers not exiting 0"
+[ "$failed" = 0 ] && [ "$server_exit_failures" = 0 ]
