@@ -357,9 +357,8 @@ TEST(FaultInjectionTest, LostContextWhoseRebuildFailsTwiceRefusesCallsUntilItIsB
 TEST(FaultInjectionTest, LostGlContextIsRebuiltAndAgreesWithTheCpuEngine) {
   ServerConfig config = TestConfig(1);
   config.backend.kind = gpu::BackendKind::kGl;
-  StatusOr<std::unique_ptr<Server>> probe = Server::Start(config);
-  if (!probe.ok()) GTEST_SKIP() << "no EGL device: " << probe.status().ToString();
-  probe.value().reset();
+  if (const std::string why = WhyServerCannotStart(config); !why.empty())
+    GTEST_SKIP() << "no EGL device: " << why;
 
   auto lose = std::make_shared<std::atomic<int>>(0);
   auto begun = std::make_shared<std::atomic<int>>(0);

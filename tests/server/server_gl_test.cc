@@ -12,9 +12,8 @@ namespace {
 TEST(ServerGlTest, StreamedVolumeEqualsTheGlEngine) {
   ServerConfig config = TestConfig(1);
   config.backend.kind = gpu::BackendKind::kGl;
-  StatusOr<std::unique_ptr<Server>> probe = Server::Start(config);
-  if (!probe.ok()) GTEST_SKIP() << "no EGL device: " << probe.status().ToString();
-  probe.value().reset();
+  if (const std::string why = WhyServerCannotStart(config); !why.empty())
+    GTEST_SKIP() << "no EGL device: " << why;
 
   TestServer t = StartServer(config);
   ASSERT_TRUE(t.server);

@@ -202,6 +202,13 @@ inline std::shared_ptr<grpc::Channel> Connect(int port) {
                                    grpc::InsecureChannelCredentials(), args);
 }
 
+// Why a server of `config` cannot start (e.g. a GL backend without an EGL device), or "" when it
+// can: started and stopped once, so that GL tests can skip with the reason.
+inline std::string WhyServerCannotStart(const ServerConfig& config) {
+  StatusOr<std::unique_ptr<Server>> probe = Server::Start(config);
+  return probe.ok() ? std::string() : probe.status().ToString();
+}
+
 inline TestServer StartServer(const ServerConfig& config, ServerHooks hooks = {}) {
   TestServer t;
   StatusOr<std::unique_ptr<Server>> server = Server::Start(config, std::move(hooks));
