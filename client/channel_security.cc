@@ -1,33 +1,17 @@
 #include "client/channel_security.h"
 
-#include <fstream>
 #include <map>
 #include <sstream>
 
 #include "client/voxelizer_client.h"
+#include "common/flag_files.h"
 
 namespace voxel::client {
 namespace {
 
-StatusOr<std::string> ReadSmallFile(const std::string& flag, const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return InvalidArgument(flag + " " + path + ": cannot be read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-StatusOr<std::string> ReadPem(const std::string& flag, const std::string& path,
-                              const std::string& block) {
-  ASSIGN_OR_RETURN(std::string pem, ReadSmallFile(flag, path));
-  if (pem.find("-----BEGIN ") == std::string::npos || pem.find(block) == std::string::npos)
-    return InvalidArgument(flag + " " + path + ": no PEM " + block + " in the file");
-  return pem;
-}
-
 // The token file's format is the server's (one per line, '#' comments): the first token.
 StatusOr<std::string> ReadToken(const std::string& path) {
-  ASSIGN_OR_RETURN(const std::string text, ReadSmallFile("--auth-token-file", path));
+  ASSIGN_OR_RETURN(const std::string text, ReadFlagFile("--auth-token-file", path));
   std::istringstream lines(text);
   for (std::string line; std::getline(lines, line);) {
     const size_t begin = line.find_first_not_of(" \t\r");
@@ -89,11 +73,11 @@ StatusOr<ClientCredentials> LoadCredentials(const ChannelSecurity& security) {
   if (!security.tls) return credentials;
   grpc::SslCredentialsOptions ssl;
   if (!security.ca_file.empty()) {
-    ASSIGN_OR_RETURN(ssl.pem_root_certs, ReadPem("--tls-ca", security.ca_file, "CERTIFICATE"));
+    ASSIGN_OR_RETURN(ssl.pem_root_certs, ReadFlagPem("--tls-ca", security.ca_file, "CERTIFICATE"));
   }
   if (!security.cert_file.empty()) {
-    ASSIGN_OR_RETURN(ssl.pem_cert_chain, ReadPem("--tls-cert", security.cert_file, "CERTIFICATE"));
-    ASSIGN_OR_RETURN(ssl.pem_private_key, ReadPem("--tls-key", security.key_file, "PRIVATE KEY"));
+    ASSIGN_OR_RETURN(ssl.pem_cert_chain, ReadFlagPem("--tls-cert", security.cert_file, "CERTIFICATE"));
+    ASSIGN_OR_RETURN(ssl.pem_private_key, ReadFlagPem("--tls-key", security.key_file, "PRIVATE KEY"));
   }
   credentials.channel = grpc::SslCredentials(ssl);
   credentials.server_name = security.server_name;

@@ -2,6 +2,7 @@ add_library(voxel_common STATIC
   bit_volume.cc
   draco_decoding.cc
   draco_encoding.cc
+  flag_files.cc
   grid.cc
   mesh.cc
   rle.cc

@@ -2,10 +2,9 @@
 
 #include <sys/stat.h>
 
-#include <fstream>
-#include <sstream>
-
 #include <spdlog/spdlog.h>
+
+#include "common/flag_files.h"
 
 namespace voxel::server {
 namespace {
@@ -28,14 +27,6 @@ bool SameBytes(std::string_view a, std::string_view b) {
   unsigned char diff = 0;
   for (size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned char>(a[i] ^ b[i]);
   return diff == 0;
-}
-
-StatusOr<std::string> ReadWhole(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return InvalidArgument("--auth-token-file " + path + ": cannot be read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 }  // namespace
@@ -70,7 +61,7 @@ std::optional<BearerTokens::FileStamp> BearerTokens::StampOf(const std::string& 
 StatusOr<std::unique_ptr<BearerTokens>> BearerTokens::Load(const std::string& path) {
   std::unique_ptr<BearerTokens> tokens(new BearerTokens(path));
   const std::optional<FileStamp> stamp = StampOf(path);
-  ASSIGN_OR_RETURN(const std::string text, ReadWhole(path));
+  ASSIGN_OR_RETURN(const std::string text, ReadFlagFile("--auth-token-file", path));
   StatusOr<std::vector<std::string>> parsed = Parse(text);
   if (!parsed.ok()) return InvalidArgument("--auth-token-file " + path + ": " + parsed.status().message());
   tokens->tokens_ = std::move(parsed).value();
@@ -86,7 +77,7 @@ std::vector<std::string> BearerTokens::Current() const {
   next_look_ = now + kLookInterval;
   const std::optional<FileStamp> stamp = StampOf(path_);
   if (!stamp || *stamp == stamp_) return tokens_;
-  StatusOr<std::string> text = ReadWhole(path_);
+  StatusOr<std::string> text = ReadFlagFile("--auth-token-file", path_);
   StatusOr<std::vector<std::string>> parsed =
       text.ok() ? Parse(text.value()) : StatusOr<std::vector<std::string>>(text.status());
   if (!parsed.ok()) {

@@ -1,7 +1,6 @@
 #include "server/server_credentials.h"
 
-#include <fstream>
-#include <sstream>
+#include <memory>
 
 #include <grpcpp/security/server_credentials.h>
 #include <grpcpp/security/tls_certificate_provider.h>
@@ -12,21 +11,10 @@
 #include <openssl/pem.h>
 #include <openssl/x509.h>
 
+#include "common/flag_files.h"
+
 namespace voxel::server {
 namespace {
-
-// gRPC accepts any bytes here and fails only at the first handshake (or BuildAndStart, with a
-// log line); checking for the PEM block up front turns a wrong file into a clear start error.
-StatusOr<std::string> ReadPem(const char* flag, const std::string& path, const char* block) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return InvalidArgument(std::string(flag) + " " + path + ": cannot be read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  const std::string pem = text.str();
-  if (pem.find("-----BEGIN ") == std::string::npos || pem.find(block) == std::string::npos)
-    return InvalidArgument(std::string(flag) + " " + path + ": no PEM " + block + " in the file");
-  return pem;
-}
 
 template <typename T, void (*Free)(T*)>
 struct OpenSslDeleter {
@@ -70,12 +58,12 @@ StatusOr<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(const T
     return InvalidArgument("--tls-client-ca needs --tls-cert and --tls-key (mutual TLS is TLS first)");
 
   grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
-  ASSIGN_OR_RETURN(pair.cert_chain, ReadPem("--tls-cert", files.cert, "CERTIFICATE"));
-  ASSIGN_OR_RETURN(pair.private_key, ReadPem("--tls-key", files.key, "PRIVATE KEY"));
+  ASSIGN_OR_RETURN(pair.cert_chain, ReadFlagPem("--tls-cert", files.cert, "CERTIFICATE"));
+  ASSIGN_OR_RETURN(pair.private_key, ReadFlagPem("--tls-key", files.key, "PRIVATE KEY"));
   RETURN_IF_ERROR(CheckKeyPair(files, pair.cert_chain, pair.private_key));
   std::string client_ca;
   if (!files.client_ca.empty()) {
-    ASSIGN_OR_RETURN(client_ca, ReadPem("--tls-client-ca", files.client_ca, "CERTIFICATE"));
+    ASSIGN_OR_RETURN(client_ca, ReadFlagPem("--tls-client-ca", files.client_ca, "CERTIFICATE"));
   }
   const grpc_ssl_client_certificate_request_type request =
       files.client_ca.empty() ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
