@@ -284,6 +284,12 @@ void VoxelizeCall::FinishCall(const Status& given) {
                             ? DeadlineExceeded("deadline passed: " + given.message())
                             : given;
   const grpc::Status grpc_status = client::ToGrpcStatus(status);
+  // The volume and its reservation go before the call counts as finished (OnDone, which would
+  // free them anyway, comes later): a client that sees the outcome, or a scrape of it, may send
+  // its next call at once and must find the memory budget free.
+  chunker_.reset();
+  result_ = gpu::VoxelizeResult();
+  ticket_.reset();
   state_.outcomes->Count(grpc_status.error_code());
   const double ms = MsBetween(start_, Clock::now());
   if (state_.metrics != nullptr)
