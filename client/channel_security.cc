@@ -1,7 +1,6 @@
 #include "client/channel_security.h"
 
 #include <map>
-#include <sstream>
 
 #include "client/voxelizer_client.h"
 #include "common/flag_files.h"
@@ -9,17 +8,12 @@
 namespace voxel::client {
 namespace {
 
-// The token file's format is the server's (one per line, '#' comments): the first token.
+// The token file is the server's format (ParseTokenFile); the first token is sent.
 StatusOr<std::string> ReadToken(const std::string& path) {
   ASSIGN_OR_RETURN(const std::string text, ReadFlagFile("--auth-token-file", path));
-  std::istringstream lines(text);
-  for (std::string line; std::getline(lines, line);) {
-    const size_t begin = line.find_first_not_of(" \t\r");
-    if (begin == std::string::npos || line[begin] == '#') continue;
-    const size_t end = line.find_last_not_of(" \t\r");
-    return line.substr(begin, end - begin + 1);
-  }
-  return InvalidArgument("--auth-token-file " + path + ": no token in the file");
+  StatusOr<std::vector<std::string>> tokens = ParseTokenFile(text);
+  if (!tokens.ok()) return InvalidArgument("--auth-token-file " + path + ": " + tokens.status().message());
+  return tokens->front();
 }
 
 using Setter = std::string ChannelSecurity::*;

@@ -12,14 +12,6 @@ namespace {
 constexpr std::chrono::seconds kLookInterval{1};
 constexpr std::string_view kBearer = "Bearer ";
 
-bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
-
-std::string_view Trim(std::string_view s) {
-  while (!s.empty() && IsSpace(s.front())) s.remove_prefix(1);
-  while (!s.empty() && IsSpace(s.back())) s.remove_suffix(1);
-  return s;
-}
-
 // Time independent of where the first difference is, so that response times do not reveal how
 // much of a guess was right. The length is not secret.
 bool SameBytes(std::string_view a, std::string_view b) {
@@ -30,26 +22,6 @@ bool SameBytes(std::string_view a, std::string_view b) {
 }
 
 }  // namespace
-
-StatusOr<std::vector<std::string>> BearerTokens::Parse(std::string_view text) {
-  std::vector<std::string> tokens;
-  size_t line_number = 0;
-  while (!text.empty()) {
-    const size_t end = text.find('\n');
-    std::string_view line = Trim(text.substr(0, end));
-    text.remove_prefix(end == std::string_view::npos ? text.size() : end + 1);
-    ++line_number;
-    if (line.empty() || line.front() == '#') continue;
-    for (char c : line)
-      if (IsSpace(c))
-        return InvalidArgument("line " + std::to_string(line_number) +
-                               ": a token cannot hold whitespace (one token per line, without "
-                               "\"Bearer \")");
-    tokens.emplace_back(line);
-  }
-  if (tokens.empty()) return InvalidArgument("no token in the file");
-  return tokens;
-}
 
 std::optional<BearerTokens::FileStamp> BearerTokens::StampOf(const std::string& path) {
   struct stat st;
@@ -62,7 +34,7 @@ StatusOr<std::unique_ptr<BearerTokens>> BearerTokens::Load(const std::string& pa
   std::unique_ptr<BearerTokens> tokens(new BearerTokens(path));
   const std::optional<FileStamp> stamp = StampOf(path);
   ASSIGN_OR_RETURN(const std::string text, ReadFlagFile("--auth-token-file", path));
-  StatusOr<std::vector<std::string>> parsed = Parse(text);
+  StatusOr<std::vector<std::string>> parsed = ParseTokenFile(text);
   if (!parsed.ok()) return InvalidArgument("--auth-token-file " + path + ": " + parsed.status().message());
   tokens->tokens_ = std::move(parsed).value();
   tokens->stamp_ = stamp.value_or(FileStamp{});
@@ -79,7 +51,7 @@ std::vector<std::string> BearerTokens::Current() const {
   if (!stamp || *stamp == stamp_) return tokens_;
   StatusOr<std::string> text = ReadFlagFile("--auth-token-file", path_);
   StatusOr<std::vector<std::string>> parsed =
-      text.ok() ? Parse(text.value()) : StatusOr<std::vector<std::string>>(text.status());
+      text.ok() ? ParseTokenFile(text.value()) : StatusOr<std::vector<std::string>>(text.status());
   if (!parsed.ok()) {
     spdlog::warn("--auth-token-file {} changed but is not usable ({}); keeping the {} tokens loaded",
                  path_, parsed.status().message(), tokens_.size());
@@ -97,7 +69,7 @@ Status BearerTokens::Check(std::optional<std::string_view> authorization) const 
     return Unauthenticated("this server requires a bearer token (metadata \"authorization: Bearer <token>\")");
   if (authorization->substr(0, kBearer.size()) != kBearer)
     return Unauthenticated("the authorization metadata must be \"Bearer <token>\"");
-  const std::string_view presented = Trim(authorization->substr(kBearer.size()));
+  const std::string_view presented = TrimWhitespace(authorization->substr(kBearer.size()));
   bool known = false;
   for (const std::string& token : Current()) known |= SameBytes(presented, token);
   if (!known) return Unauthenticated("the bearer token is not accepted");

@@ -1,5 +1,5 @@
 // The bearer tokens of --auth-token-file, checked on every Voxelizer call. The file holds one
-// token per line ('#' comments and blank lines ignored). It is read again when it changes (its
+// token per line ('#' comments and blank lines ignored; common/flag_files.h ParseTokenFile). It is read again when it changes (its
 // modification time or size), looked at most once a second, so that a rotated Kubernetes Secret
 // takes effect without a restart; a reload that fails keeps the tokens already loaded.
 #pragma once
@@ -20,10 +20,6 @@ class BearerTokens {
  public:
   // Errors: INVALID_ARGUMENT naming the file when it cannot be read or lists no token.
   static StatusOr<std::unique_ptr<BearerTokens>> Load(const std::string& path);
-
-  // The tokens in a file's text. Errors: INVALID_ARGUMENT when there are none, or when a line
-  // holds whitespace inside a token (a pasted "Bearer x" or two tokens on one line).
-  static StatusOr<std::vector<std::string>> Parse(std::string_view text);
 
   // `authorization`: the call's "authorization" metadata, if sent. OK for "Bearer <token>" with
   // a listed token (compared in constant time); UNAUTHENTICATED saying what is wrong otherwise.

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/flag_files.h"
 #include "tests/server/grpc_probes.h"
 #include "tests/server/server_test_util.h"
 
@@ -33,16 +34,16 @@ void Replace(const std::string& path, const std::string& text) {
 
 TEST(BearerTokensTest, OneTokenPerLineCommentsAndBlankLinesIgnored) {
   StatusOr<std::vector<std::string>> tokens =
-      BearerTokens::Parse("# pipeline A\n  alpha-1 \n\n\tbeta.2\r\n# old: gamma\n");
+      ParseTokenFile("# pipeline A\n  alpha-1 \n\n\tbeta.2\r\n# old: gamma\n");
   ASSERT_TRUE(tokens.ok()) << tokens.status().ToString();
   EXPECT_EQ(tokens.value(), (std::vector<std::string>{"alpha-1", "beta.2"}));
 
   for (const char* text : {"", "\n\n", "# only a comment\n"}) {
-    StatusOr<std::vector<std::string>> none = BearerTokens::Parse(text);
+    StatusOr<std::vector<std::string>> none = ParseTokenFile(text);
     EXPECT_EQ(none.status().code(), StatusCode::kInvalidArgument) << text;
     EXPECT_NE(none.status().message().find("no token"), std::string::npos);
   }
-  StatusOr<std::vector<std::string>> pasted = BearerTokens::Parse("ok\nBearer abc\n");
+  StatusOr<std::vector<std::string>> pasted = ParseTokenFile("ok\nBearer abc\n");
   EXPECT_EQ(pasted.status().code(), StatusCode::kInvalidArgument);
   EXPECT_NE(pasted.status().message().find("line 2"), std::string::npos) << pasted.status().message();
 }
@@ -95,7 +96,7 @@ TEST(BearerTokensTest, LoadNamesTheFlagAndFile) {
       << missing.status().message();
 }
 
-TEST(AuthTest, EveryVoxelizerCallNeedsAListedTokenAndHealthStaysOpen) {
+TEST(AuthTest, EveryVoxelizerCallNeedsAListedTokenAndHealthAndReflectionStayOpen) {
   const std::string path = TempFile("s3cret-token\n");
   ServerConfig config = TestConfig(1);
   config.auth_token_file = path;
@@ -109,6 +110,8 @@ TEST(AuthTest, EveryVoxelizerCallNeedsAListedTokenAndHealthStaysOpen) {
   client::VoxelizerClient wrong(t.channel, {}, "s3cret-tokem");
   EXPECT_EQ(wrong.Voxelize(sphere, Resolution(16), 30s).status().code(), StatusCode::kUnauthenticated);
   EXPECT_EQ(CheckHealth(t.channel), Health::kServing) << "health is for probes, which carry no token";
+  EXPECT_NE(ListServicesReply(t.channel).find("voxelizer.v1.Voxelizer"), std::string::npos)
+      << "reflection is for tooling and stays open too";
 
   client::VoxelizerClient known(t.channel, {}, "s3cret-token");
   StatusOr<client::RemoteResult> ok = known.Voxelize(sphere, Resolution(16), 30s);
