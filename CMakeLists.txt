@@ -46,11 +46,15 @@ find_package(gRPC REQUIRED)
 find_package(OpenSSL REQUIRED)  # gRPC's own TLS library: the server checks its key pair with it
 find_package(ZLIB REQUIRED)
 find_package(PNG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)        # flags of the three programs (libcli11-dev)
+find_package(nlohmann_json CONFIG REQUIRED)  # every JSON the programs write (nlohmann-json3-dev)
 
 include_directories(${CMAKE_SOURCE_DIR})
 
 add_subdirectory(proto)
 add_subdirectory(common)
+add_subdirectory(io)
+add_subdirectory(rpc)
 add_subdirectory(gpu)
 add_subdirectory(client)
 add_subdirectory(server)

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "client/mesh_loading.h"
+#include "io/mesh_loading.h"
 #include "common/grid.h"
 #include "gpu/backend_factory.h"
 #include "gpu/option_names.h"
@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
   }
   if (path.empty()) return Usage();
 
-  StatusOr<Mesh> mesh = client::LoadMesh(path);
+  StatusOr<Mesh> mesh = io::LoadMesh(path);
   if (!mesh.ok()) return std::fprintf(stderr, "%s\n", mesh.status().ToString().c_str()), 1;
   StatusOr<Grid> grid = FitGrid(TriangleBounds(*mesh), grid_options);
   if (!grid.ok()) return std::fprintf(stderr, "%s\n", grid.status().ToString().c_str()), 1;

@@ -1,12 +1,11 @@
+# The vocabulary every other folder shares: status, mesh, grid, bit volume, RLE codec and
+# checksum, flag-named files. Depends on nothing of ours.
 add_library(voxel_common STATIC
   bit_volume.cc
-  draco_decoding.cc
-  draco_encoding.cc
   flag_files.cc
   grid.cc
   mesh.cc
   rle.cc
-  shapes.cc
   status.cc
 )
-target_link_libraries(voxel_common PUBLIC glm::glm PRIVATE draco::draco ZLIB::ZLIB)
+target_link_libraries(voxel_common PUBLIC glm::glm PRIVATE ZLIB::ZLIB)

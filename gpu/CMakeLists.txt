@@ -2,22 +2,23 @@
 add_library(voxel_mesh_prep STATIC mesh_prep.cc)
 target_link_libraries(voxel_mesh_prep PUBLIC voxel_common)
 
-# The engine: pass planning, CPU and GL slice backends, the vote (and mesh preparation).
+# The engine: what both backends share here (pass planning, grid space, the vote, the context
+# pool, backend choice), the CPU backend in cpu/ and the EGL/OpenGL backend in gl/.
 add_library(voxel_engine STATIC
   backend_factory.cc
   context_pool.cc
-  cpu_slice_backend.cc
-  cpu_surface.cc
-  egl_context.cc
-  egl_display.cc
-  gl_objects.cc
-  gl_slice_backend.cc
   grid_space.cc
   option_names.cc
   pass_plan.cc
-  triangle_box.cc
   vote.cc
   voxelizer.cc
+  cpu/cpu_slice_backend.cc
+  cpu/cpu_surface.cc
+  cpu/triangle_box.cc
+  gl/egl_context.cc
+  gl/egl_display.cc
+  gl/gl_objects.cc
+  gl/gl_slice_backend.cc
 )
 target_link_libraries(voxel_engine PUBLIC voxel_mesh_prep voxel_common Threads::Threads OpenGL::EGL
                       OpenGL::OpenGL)

@@ -4,8 +4,8 @@
 
 #include <mutex>
 
-#include "gpu/cpu_slice_backend.h"
-#include "gpu/gl_slice_backend.h"
+#include "gpu/cpu/cpu_slice_backend.h"
+#include "gpu/gl/gl_slice_backend.h"
 
 namespace voxel::gpu {
 

@@ -10,7 +10,7 @@ packages=(
   libegl-dev libgl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri
   libglm-dev libdraco-dev draco libspdlog-dev libfmt-dev libgtest-dev libgmock-dev
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc libssl-dev
-  zlib1g-dev libpng-dev libassimp-dev prometheus-cpp-dev
+  zlib1g-dev libpng-dev libassimp-dev prometheus-cpp-dev libcli11-dev nlohmann-json3-dev
 )
 if [ "${1:-}" != --build-only ]; then
   packages+=(

@@ -22,7 +22,7 @@ add_library(voxel_server STATIC
   wire_options.cc
 )
 target_link_libraries(voxel_server PUBLIC
-  voxel_engine voxel_proto voxel_grpc_status gRPC::grpc++ gRPC::grpc++_reflection
+  voxel_engine voxel_proto voxel_rpc voxel_draco_codec gRPC::grpc++ gRPC::grpc++_reflection
   spdlog::spdlog fmt::fmt prometheus-cpp::pull OpenSSL::Crypto)
 target_compile_definitions(voxel_server PRIVATE VOXEL_VERSION="${PROJECT_VERSION}")
 

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <string>
 
-#include "common/draco_decoding.h"
+#include "io/draco_decoding.h"
 
 namespace voxel::server {
 namespace {
@@ -20,7 +20,7 @@ std::string Describe(const glm::vec3& p) {
 StatusOr<Mesh> DecodeUploadedMesh(std::string_view bytes, const MeshLimits& limits) {
   if (bytes.empty()) return InvalidArgument("mesh_chunk: no mesh bytes were sent");
   StatusOr<Mesh> decoded =
-      DecodeDracoMesh(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+      io::DecodeDracoMesh(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
   if (!decoded.ok())
     return Status(decoded.status().code(), "mesh: " + decoded.status().message());
   Mesh mesh = std::move(decoded).value();

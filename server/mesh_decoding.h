@@ -1,6 +1,6 @@
 // The uploaded Draco bytes -> a Mesh the engine may be given, or why not.
 //
-// DecodeDracoMesh (common/) already rejects undecodable bytes, point clouds and meshes without
+// io::DecodeDracoMesh (common/) already rejects undecodable bytes, point clouds and meshes without
 // positions; here the server adds what it needs before spending a worker on the mesh: at least
 // one triangle, no more than its limit, every index in range and every position finite (a NaN
 // would otherwise poison the grid fit and every pass).

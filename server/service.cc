@@ -4,7 +4,7 @@
 #include <mutex>
 #include <random>
 
-#include "client/grpc_status.h"
+#include "rpc/grpc_status.h"
 #include "server/voxelize_call.h"
 
 namespace voxel::server {
@@ -51,7 +51,7 @@ grpc::ServerUnaryReactor* VoxelizerService::GetServerInfo(grpc::CallbackServerCo
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   if (Status auth = Authenticate(state_.tokens, *context); !auth.ok()) {
     state_.info_outcomes->Count(grpc::StatusCode::UNAUTHENTICATED);
-    reactor->Finish(client::ToGrpcStatus(auth));
+    reactor->Finish(rpc::ToGrpcStatus(auth));
     return reactor;
   }
   info->set_version(identity_.version);

@@ -4,7 +4,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "client/grpc_status.h"
+#include "rpc/grpc_status.h"
 #include "common/rle.h"
 #include "server/mesh_decoding.h"
 #include "server/pool_job.h"
@@ -283,7 +283,7 @@ void VoxelizeCall::FinishCall(const Status& given) {
   const Status status = given.code() == StatusCode::kCancelled && deadline_passed_.load()
                             ? DeadlineExceeded("deadline passed: " + given.message())
                             : given;
-  const grpc::Status grpc_status = client::ToGrpcStatus(status);
+  const grpc::Status grpc_status = rpc::ToGrpcStatus(status);
   // The volume and its reservation go before the call counts as finished (OnDone, which would
   // free them anyway, comes later): a client that sees the outcome, or a scrape of it, may send
   // its next call at once and must find the memory budget free.

@@ -11,51 +11,63 @@ if(VOXEL_ASAN)
 endif()
 
 # One executable per folder keeps link time low on 2 cores.
+# Analytic test geometry (spheres, boxes, tori, ...) with its own tests; linked by the tests only.
+add_library(voxel_test_shapes STATIC support/shapes.cc)
+target_link_libraries(voxel_test_shapes PUBLIC voxel_common)
+
 add_executable(common_tests
   common/bit_volume_test.cc
   common/grid_test.cc
   common/rle_test.cc
-  common/shapes_test.cc
+  support/shapes_test.cc
 )
 # ZLIB::ZLIB directly: the tests check VolumeCrc32 against zlib's crc32 of PackBits().
-target_link_libraries(common_tests PRIVATE voxel_common ZLIB::ZLIB GTest::gtest_main)
+target_link_libraries(common_tests PRIVATE voxel_common voxel_test_shapes ZLIB::ZLIB GTest::gtest_main)
 gtest_discover_tests(common_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(gpu_tests
   gpu/mesh_prep_test.cc
   gpu/pass_plan_test.cc
 )
-target_link_libraries(gpu_tests PRIVATE voxel_engine GTest::gtest_main)
+target_link_libraries(gpu_tests PRIVATE voxel_engine voxel_io voxel_test_shapes GTest::gtest_main)
 target_compile_definitions(gpu_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")
 gtest_discover_tests(gpu_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(client_tests
-  client/assimp_loading_test.cc
-  client/binvox_writer_test.cc
-  client/cli_options_test.cc
-  client/file_plan_test.cc
-  client/load_report_test.cc
-  client/mesh_loading_test.cc
-  client/retry_and_progress_test.cc
-  client/upload_encoding_test.cc
-  client/volume_formats_test.cc
+# File formats in and out, without the client.
+add_executable(io_tests
+  io/assimp_loading_test.cc
+  io/binvox_writer_test.cc
+  io/mesh_loading_test.cc
+  io/volume_formats_test.cc
 )
 # draco::draco directly: the tests encode point clouds and position-less meshes themselves.
 # PNG::PNG directly: the tests read the previews back with libpng.
+target_link_libraries(io_tests PRIVATE voxel_io voxel_test_shapes draco::draco PNG::PNG GTest::gtest_main)
+target_compile_definitions(io_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")
+gtest_discover_tests(io_tests DISCOVERY_TIMEOUT 60)
+
+# The command-line tools' parts (cli/, load/) and the upload encoding (lib/).
+add_executable(client_tests
+  client/cli/cli_options_test.cc
+  client/cli/file_plan_test.cc
+  client/cli/retry_and_progress_test.cc
+  client/lib/upload_encoding_test.cc
+  client/load/load_report_test.cc
+)
 # voxel_engine directly: the upload tests compare meshes through gpu::PrepareMesh, and the CLI
 # tests run the engine.
-target_link_libraries(client_tests PRIVATE voxel_load voxel_cli voxel_client_io voxel_engine draco::draco PNG::PNG
-                      GTest::gtest_main)
+target_link_libraries(client_tests PRIVATE voxel_load voxel_cli voxel_io voxel_engine voxel_test_shapes
+                      voxel_draco_codec GTest::gtest_main)
 target_compile_definitions(client_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")
 gtest_discover_tests(client_tests DISCOVERY_TIMEOUT 60)
 
 # Tests that need an EGL device (named *_gl_test; they skip with a reason when none exists).
 add_executable(gl_tests
-  gpu/egl_display_gl_test.cc
   gpu/context_pool_gl_test.cc
-  gpu/gl_vs_cpu_gl_test.cc
+  gpu/gl/egl_display_gl_test.cc
+  gpu/gl/gl_vs_cpu_gl_test.cc
 )
-target_link_libraries(gl_tests PRIVATE voxel_engine voxel_client_io GTest::gtest_main)
+target_link_libraries(gl_tests PRIVATE voxel_engine voxel_io voxel_test_shapes GTest::gtest_main)
 target_compile_definitions(gl_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")
 # Label tsan: the tests SANITIZE=thread bash scripts/test.sh runs (the pool, the engine, the server).
 gtest_discover_tests(gl_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS tsan)
@@ -64,13 +76,13 @@ add_executable(engine_tests
   gpu/context_pool_test.cc
   gpu/voxelizer_test.cc
 )
-target_link_libraries(engine_tests PRIVATE voxel_engine GTest::gtest_main)
+target_link_libraries(engine_tests PRIVATE voxel_engine voxel_test_shapes GTest::gtest_main)
 gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tsan)
 
 # The client library against an in-process fake server (the real one is tested in server/).
 add_executable(service_tests
-  client/grpc_status_test.cc
-  client/voxelizer_client_test.cc
+  client/lib/voxelizer_client_test.cc
+  rpc/grpc_status_test.cc
 )
 target_link_libraries(service_tests PRIVATE voxel_client GTest::gtest_main)
 gtest_discover_tests(service_tests DISCOVERY_TIMEOUT 60)
@@ -93,7 +105,7 @@ add_executable(server_tests
   server/voxelize_service_test.cc
 )
 # draco::draco directly: the tests encode their meshes (and point clouds) themselves.
-target_link_libraries(server_tests PRIVATE voxel_server voxel_client draco::draco GTest::gtest_main)
+target_link_libraries(server_tests PRIVATE voxel_server voxel_client voxel_load voxel_test_shapes voxel_draco_codec draco::draco GTest::gtest_main)
 target_compile_definitions(server_tests PRIVATE
   VOXELIZER_SERVER_BINARY="$<TARGET_FILE:voxelizer-server>"
   VOXELIZE_CLI_BINARY="$<TARGET_FILE:voxelize>")

@@ -11,8 +11,8 @@
 
 #include <gtest/gtest.h>
 
-#include "client/mesh_loading.h"
-#include "gpu/gl_slice_backend.h"
+#include "io/mesh_loading.h"
+#include "gpu/gl/gl_slice_backend.h"
 #include "tests/gpu/context_pool_test_util.h"
 
 namespace voxel::gpu {
@@ -56,7 +56,7 @@ TEST_F(ContextPoolGlTest, ConcurrencyFourThreadsOnATwoContextPoolEqualSequential
   for (const std::string& name : pool->Renderers()) EXPECT_EQ(name.rfind("gl: ", 0), 0u) << name;
 
   std::vector<PoolJob> jobs = testing::AnalyticPoolJobs();
-  StatusOr<Mesh> teapot = client::LoadMesh(std::string(VOXEL_TEST_DATA) + "/teapot.obj");
+  StatusOr<Mesh> teapot = io::LoadMesh(std::string(VOXEL_TEST_DATA) + "/teapot.obj");
   ASSERT_TRUE(teapot.ok()) << teapot.status().ToString();
   auto teapot_mesh = std::make_shared<const Mesh>(std::move(teapot).value());
   jobs.push_back({"teapot", teapot_mesh, testing::FitOrDie(*teapot_mesh, 64), VoxelizeOptions{}});

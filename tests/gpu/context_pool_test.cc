@@ -11,7 +11,7 @@
 
 #include <gtest/gtest.h>
 
-#include "gpu/cpu_slice_backend.h"
+#include "gpu/cpu/cpu_slice_backend.h"
 #include "tests/gpu/context_pool_test_util.h"
 
 namespace voxel::gpu {

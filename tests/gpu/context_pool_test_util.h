@@ -15,7 +15,7 @@
 
 #include <gtest/gtest.h>
 
-#include "common/shapes.h"
+#include "tests/support/shapes.h"
 #include "gpu/context_pool.h"
 #include "gpu/slice_backend.h"
 #include "tests/gpu/engine_test_util.h"

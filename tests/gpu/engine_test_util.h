@@ -7,7 +7,7 @@
 #include "common/bit_volume.h"
 #include "common/grid.h"
 #include "common/mesh.h"
-#include "gpu/cpu_slice_backend.h"
+#include "gpu/cpu/cpu_slice_backend.h"
 #include "gpu/voxelizer.h"
 
 namespace voxel::gpu::testing {

@@ -20,7 +20,7 @@
 #include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 
-#include "common/shapes.h"
+#include "tests/support/shapes.h"
 
 namespace voxel::gpu {
 namespace {

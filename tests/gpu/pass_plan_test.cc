@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "common/shapes.h"
+#include "tests/support/shapes.h"
 
 namespace voxel::gpu {
 namespace {

@@ -6,7 +6,7 @@
 #include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 
-#include "common/shapes.h"
+#include "tests/support/shapes.h"
 #include "tests/gpu/engine_test_util.h"
 
 namespace voxel::gpu {

@@ -398,7 +398,7 @@ TEST(FaultInjectionTest, LostGlContextIsRebuiltAndAgreesWithTheCpuEngine) {
   // GL agrees with the CPU engine wherever the CPU finds no near-tie (a voxel center within
   // rounding of a face), as gl_vs_cpu_gl_test.cc asserts; at ties either answer is right. Not
   // EngineVolume exactly: the CPU fallback snaps to 1/65536 voxel, GL to 1/256.
-  StatusOr<Mesh> mesh = DecodeDracoMesh(reinterpret_cast<const uint8_t*>(torus.data()), torus.size());
+  StatusOr<Mesh> mesh = io::DecodeDracoMesh(reinterpret_cast<const uint8_t*>(torus.data()), torus.size());
   ASSERT_TRUE(mesh.ok());
   GridOptions grid_options;
   grid_options.resolution = options.resolution();
@@ -465,7 +465,7 @@ TEST(FaultInjectionTest, ClientKilledMidStreamGivesBackItsSlotAndMemory) {
   constexpr int kPlates = 160;
   const uint32_t resolution = 2 * kPlates;
   const std::string plates = EncodeDraco(YPlates(kPlates));
-  StatusOr<Mesh> mesh = DecodeDracoMesh(reinterpret_cast<const uint8_t*>(plates.data()), plates.size());
+  StatusOr<Mesh> mesh = io::DecodeDracoMesh(reinterpret_cast<const uint8_t*>(plates.data()), plates.size());
   ASSERT_TRUE(mesh.ok());
   GridOptions grid_options;
   grid_options.resolution = resolution;

@@ -10,7 +10,7 @@
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 
-#include "client/health_check.h"
+#include "client/lib/health_check.h"
 
 namespace voxel::server::testing {
 

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "common/rle.h"
-#include "gpu/gl_slice_backend.h"
+#include "gpu/gl/gl_slice_backend.h"
 #include "tests/server/server_test_util.h"
 
 namespace voxel::server::testing {
@@ -28,7 +28,7 @@ TEST(ServerGlTest, StreamedVolumeEqualsTheGlEngine) {
   StatusOr<std::unique_ptr<gpu::GlSliceBackend>> gl = gpu::GlSliceBackend::Create("auto");
   ASSERT_TRUE(gl.ok()) << gl.status().ToString();
   gpu::Voxelizer local(std::move(gl).value());
-  StatusOr<Mesh> mesh = DecodeDracoMesh(reinterpret_cast<const uint8_t*>(draco.data()), draco.size());
+  StatusOr<Mesh> mesh = io::DecodeDracoMesh(reinterpret_cast<const uint8_t*>(draco.data()), draco.size());
   ASSERT_TRUE(mesh.ok());
   GridOptions grid_options;
   grid_options.resolution = 64;

@@ -15,14 +15,14 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
-#include "client/voxelizer_client.h"
+#include "client/lib/voxelizer_client.h"
 #include "common/bit_volume.h"
-#include "common/draco_decoding.h"
-#include "common/draco_encoding.h"
+#include "io/draco_decoding.h"
+#include "io/draco_encoding.h"
 #include "common/grid.h"
 #include "common/mesh.h"
-#include "common/shapes.h"
-#include "gpu/cpu_slice_backend.h"
+#include "tests/support/shapes.h"
+#include "gpu/cpu/cpu_slice_backend.h"
 #include "tests/common/draco_test_util.h"
 #include "gpu/slice_backend.h"
 #include "gpu/voxelizer.h"
@@ -44,10 +44,10 @@ constexpr int kSlowdown = 1;
 #endif
 
 // How Draco stores the mesh. Sequential and unquantized keeps every float exactly, and big.
-using DracoEncoding = DracoEncodeOptions;
+using DracoEncoding = io::DracoEncodeOptions;
 
 inline std::string EncodeDraco(const Mesh& mesh, const DracoEncoding& how = {}) {
-  StatusOr<std::string> bytes = EncodeDracoMesh(mesh, how);
+  StatusOr<std::string> bytes = io::EncodeDracoMesh(mesh, how);
   return bytes.ok() ? std::move(bytes).value() : std::string();
 }
 
@@ -62,7 +62,7 @@ inline v1::VoxelizeOptions Resolution(uint32_t resolution) {
 
 // What the engine itself answers for these Draco bytes and options, on the CPU backend.
 inline BitVolume EngineVolume(const std::string& draco, const v1::VoxelizeOptions& options) {
-  StatusOr<Mesh> mesh = DecodeDracoMesh(reinterpret_cast<const uint8_t*>(draco.data()), draco.size());
+  StatusOr<Mesh> mesh = io::DecodeDracoMesh(reinterpret_cast<const uint8_t*>(draco.data()), draco.size());
   EXPECT_TRUE(mesh.ok()) << mesh.status().ToString();
   if (!mesh.ok()) return {};
   GridOptions grid_options;

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "client/invalid_requests.h"
+#include "client/load/invalid_requests.h"
 #include "common/rle.h"
 #include "tests/gpu/context_pool_test_util.h"
 #include "tests/server/server_test_util.h"

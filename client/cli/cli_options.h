@@ -1,0 +1,47 @@
+// The `voxelize` command line: every flag, parsed once into CliOptions; the usage text.
+// Nothing below main() sees argv.
+#pragma once
+
+#include <chrono>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "client/lib/channel_security.h"
+#include "client/lib/job_settings.h"
+#include "io/volume_formats.h"
+#include "gpu/backend_factory.h"
+
+namespace voxel::client {
+
+struct CliOptions {
+  std::vector<std::string> inputs;     // mesh files and folders (searched recursively)
+  std::vector<std::string> outputs;    // -o: one input only; one file per format
+  std::string out_dir;                 // --out-dir: outputs named after each input
+  std::vector<io::VolumeFormat> formats;   // --format (with --out-dir; default binvox)
+  JobSettings job;
+  std::string server;                  // gRPC target; empty: run in this process
+  ChannelSecurity security;            // for --server and --health
+  std::chrono::milliseconds deadline{0};  // per attempt; 0: none
+  int retries = 6;                     // further attempts after UNAVAILABLE / RESOURCE_EXHAUSTED
+  unsigned jobs = 1;                   // files in flight
+  bool skip_existing = false;
+  bool quiet = false;
+  bool stats = false;                  // one JSON object per file on stdout
+  int position_bits = 0;               // upload quantization: 0 exact, -1 automatic, N bits
+  gpu::BackendOptions backend;         // --local only
+  std::string health_target;           // --health: only check that server's health
+  bool help = false;
+};
+
+// The options, or a usage error's message. Checks combinations too (one of -o / --out-dir,
+// exactly one of -r / --voxel-size, -o only with one input, ...).
+struct ParsedCli {
+  std::optional<CliOptions> options;
+  std::string error;
+};
+ParsedCli ParseCli(int argc, const char* const* argv);
+
+extern const char kCliUsage[];
+
+}  // namespace voxel::client

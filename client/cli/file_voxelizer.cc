@@ -1,0 +1,240 @@
+#include "client/cli/file_voxelizer.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <thread>
+
+#include "client/cli/json_text.h"
+#include "io/mesh_loading.h"
+#include "client/lib/upload_encoding.h"
+#include "common/grid.h"
+#include "gpu/backend_factory.h"
+
+namespace voxel::client {
+
+struct FileVoxelizer::Voxelized {
+  BitVolume volume;
+  Grid grid;
+  uint64_t triangles = 0;
+  uint64_t dropped = 0;
+  uint32_t groups = 0;
+  int64_t components = -1;   // local runs only
+  int64_t open_groups = -1;  // local runs only
+  uint32_t passes = 0;
+  uint64_t solid = 0;
+  std::string where;   // backend, or server and job id
+  std::string upload;  // remote: bytes and quantization
+  std::vector<std::pair<std::string, double>> stage_ms;  // in the order they happened
+};
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+std::string Dims(const Grid& g) {
+  return std::to_string(g.dims.x) + "x" + std::to_string(g.dims.y) + "x" + std::to_string(g.dims.z);
+}
+
+std::string FormatMs(double ms) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.0f", ms);
+  return text;
+}
+
+}  // namespace
+
+FileVoxelizer::FileVoxelizer(const CliOptions& options, const ClientCredentials& credentials,
+                             unsigned workers)
+    : options_(options), engines_(workers) {
+  retry_.max_retries = options.retries;
+  if (!options.server.empty())
+    client_ = std::make_unique<VoxelizerClient>(MakeChannel(options.server, credentials),
+                                                ClientLimits{}, credentials.bearer_token);
+}
+
+StatusOr<const gpu::Voxelizer*> FileVoxelizer::EngineFor(unsigned worker) {
+  std::lock_guard<std::mutex> lock(engines_mutex_);
+  if (!engines_.at(worker)) {
+    ASSIGN_OR_RETURN(std::unique_ptr<gpu::SliceBackend> backend,
+                     gpu::CreateBackend(options_.backend));
+    engines_[worker] = std::make_unique<gpu::Voxelizer>(std::move(backend));
+  }
+  return engines_[worker].get();
+}
+
+StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunLocal(const PlannedFile& file,
+                                                           unsigned worker, const StageFn& stage) {
+  Voxelized out;
+  stage("load", -1.0);
+  Clock::time_point t = Clock::now();
+  ASSIGN_OR_RETURN(const Mesh mesh, io::LoadMesh(file.input));
+  out.stage_ms.emplace_back("load", MsSince(t));
+  ASSIGN_OR_RETURN(out.grid, FitGrid(TriangleBounds(mesh), ToGridOptions(options_.job)));
+  ASSIGN_OR_RETURN(const gpu::Voxelizer* engine, EngineFor(worker));
+  stage("voxelize", -1.0);
+  gpu::CancelToken never;
+  StatusOr<gpu::VoxelizeResult> result = engine->Voxelize(mesh, out.grid, options_.job.engine, never);
+  if (!result.ok()) return result.status();
+  const gpu::VoxelizeStats& s = result->stats;
+  out.volume = std::move(result->volume);
+  out.triangles = s.triangles_in;
+  out.dropped = s.triangles_dropped;
+  out.groups = s.groups;
+  out.components = s.components;
+  out.open_groups = s.open_groups;
+  out.passes = s.passes[0] + s.passes[1] + s.passes[2];
+  out.solid = s.solid_voxels;
+  out.where = s.backend;
+  // The engine's own "total" is the voxelize stage here; "total" is the whole file's.
+  for (const auto& [name, ms] : s.stage_ms) out.stage_ms.emplace_back(name == "total" ? "voxelize" : name, ms);
+  return out;
+}
+
+StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunRemote(const PlannedFile& file,
+                                                            const StageFn& stage, int* attempts) {
+  Voxelized out;
+  stage("load", -1.0);
+  Clock::time_point t = Clock::now();
+  std::string bytes;
+  if (io::IsDracoPath(file.input)) {
+    ASSIGN_OR_RETURN(bytes, io::ReadFileBytes(file.input));  // as it is: the user chose its encoding
+    out.upload = std::to_string(bytes.size()) + " B .drc as given";
+  } else {
+    ASSIGN_OR_RETURN(const Mesh mesh, io::LoadMesh(file.input));
+    UploadEncodingOptions encoding;
+    encoding.position_bits = options_.position_bits;
+    // The server fits the same grid; a tenth of its voxel bounds the quantization error. If the
+    // grid does not fit here, the server will say why: send exact positions.
+    StatusOr<Grid> grid = FitGrid(TriangleBounds(mesh), ToGridOptions(options_.job));
+    if (grid.ok()) {
+      encoding.max_error = grid->voxel_size / 10.0;
+    } else {
+      encoding.position_bits = 0;
+    }
+    ASSIGN_OR_RETURN(UploadEncoding encoded, EncodeForUpload(mesh, encoding));
+    bytes = std::move(encoded.draco);
+    out.upload = std::to_string(bytes.size()) + " B, " +
+                 (encoded.position_bits == 0 ? std::string("exact positions")
+                                             : std::to_string(encoded.position_bits) + "-bit positions");
+  }
+  out.stage_ms.emplace_back("load", MsSince(t));
+
+  const voxelizer::v1::VoxelizeOptions wire = ToWireOptions(options_.job, file.input);
+  std::mt19937_64 rng(std::random_device{}());
+  t = Clock::now();
+  for (int retry = 0;; ++retry) {
+    *attempts = retry + 1;
+    CallDetails details;
+    StatusOr<RemoteResult> result =
+        client_->Voxelize(bytes, wire, options_.deadline, size_t(1) << 20, stage, &details);
+    if (result.ok()) {
+      out.stage_ms.emplace_back("remote", MsSince(t));
+      const RemoteResult& r = result.value();
+      out.grid = r.grid;
+      out.volume = std::move(result->volume);
+      out.triangles = r.header.triangles();
+      out.dropped = r.header.dropped_triangles();
+      out.groups = r.header.groups();
+      out.passes = r.header.passes();
+      out.solid = r.summary.solid_voxels();
+      out.where = "server job " + r.header.job_id();
+      for (const auto& [name, ms] : r.summary.stage_ms()) out.stage_ms.emplace_back("server." + name, ms);
+      return out;
+    }
+    // RESOURCE_EXHAUSTED is worth retrying only when the server says so (a full queue, not a
+    // grid over its limits); UNAVAILABLE always (restarting, draining, unreachable).
+    const Status& why = result.status();
+    const bool retryable = why.code() == StatusCode::kUnavailable ||
+                           (IsRetryable(why) && details.retry_pushback.has_value());
+    if (!retryable || retry >= retry_.max_retries) return why;
+    std::chrono::milliseconds pause = BackoffDelay(retry_, retry + 1, rng);
+    if (details.retry_pushback && *details.retry_pushback > pause) pause = *details.retry_pushback;
+    char text[64];
+    std::snprintf(text, sizeof text, "retry %d in %.1f s", retry + 1, double(pause.count()) / 1000.0);
+    stage(text, -1.0);
+    if (why.code() == StatusCode::kUnavailable) {
+      client_->PauseBeforeRetry(pause);
+    } else {
+      std::this_thread::sleep_for(pause);
+    }
+  }
+}
+
+FileResult FileVoxelizer::Run(const PlannedFile& file, unsigned worker, const StageFn& stage) {
+  FileResult result;
+  const Clock::time_point start = Clock::now();
+  StatusOr<Voxelized> done = client_ ? RunRemote(file, stage, &result.attempts)
+                                     : RunLocal(file, worker, stage);
+  if (result.attempts == 0) result.attempts = 1;
+  if (!done.ok()) {
+    result.status = done.status();
+    result.summary = done.status().ToString();
+    if (result.attempts > 1) result.summary += " (after " + std::to_string(result.attempts) + " attempts)";
+    return result;
+  }
+  Voxelized& v = done.value();
+
+  stage("write", -1.0);
+  const Clock::time_point t = Clock::now();
+  for (const PlannedOutput& output : file.outputs) {
+    std::error_code ec;
+    const std::filesystem::path parent = std::filesystem::path(output.path).parent_path();
+    if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+    result.status = io::WriteVolume(output.path, output.format, v.volume, v.grid);
+    if (!result.status.ok()) {
+      result.summary = result.status.ToString();
+      return result;
+    }
+  }
+  v.stage_ms.emplace_back("write", MsSince(t));
+  const double total_ms = MsSince(start);
+
+  std::string outputs;
+  for (const PlannedOutput& output : file.outputs) outputs += (outputs.empty() ? "" : ", ") + output.path;
+  result.summary = file.input + " -> " + outputs + ": " + Dims(v.grid) + ", " +
+                   std::to_string(v.solid) + " solid, " + std::to_string(v.groups) + " groups, " +
+                   std::to_string(v.passes) + " passes, " + FormatMs(total_ms) + " ms (";
+  bool first = true;
+  for (const auto& [name, ms] : v.stage_ms) {
+    if (name.find('.') != std::string::npos && name != "server.total" && name != "server.queue") continue;
+    result.summary += (first ? "" : ", ") + name + " " + FormatMs(ms);
+    first = false;
+  }
+  result.summary += ")";
+  if (result.attempts > 1) result.summary += ", " + std::to_string(result.attempts) + " attempts";
+
+  if (options_.stats) {
+    std::string& j = result.stats_json;
+    j = "{\"input\":" + JsonString(file.input);
+    j += ",\"triangles\":" + std::to_string(v.triangles);
+    j += ",\"dropped\":" + std::to_string(v.dropped);
+    j += ",\"groups\":" + std::to_string(v.groups);
+    if (v.components >= 0) j += ",\"components\":" + std::to_string(v.components);
+    if (v.open_groups >= 0) j += ",\"open_groups\":" + std::to_string(v.open_groups);
+    j += ",\"passes\":" + std::to_string(v.passes);
+    j += ",\"dims\":[" + std::to_string(v.grid.dims.x) + "," + std::to_string(v.grid.dims.y) + "," +
+         std::to_string(v.grid.dims.z) + "]";
+    j += ",\"solid_voxels\":" + std::to_string(v.solid);
+    j += ",\"backend\":" + JsonString(v.where);
+    if (!v.upload.empty()) j += ",\"upload\":" + JsonString(v.upload);
+    j += ",\"attempts\":" + std::to_string(result.attempts);
+    j += ",\"ms\":{";
+    for (size_t i = 0; i < v.stage_ms.size(); ++i) {
+      char number[64];
+      std::snprintf(number, sizeof number, "%.3f", v.stage_ms[i].second);
+      j += (i ? "," : "") + JsonString(v.stage_ms[i].first) + ":" + number;
+    }
+    char number[64];
+    std::snprintf(number, sizeof number, "%.3f", total_ms);
+    j += std::string(v.stage_ms.empty() ? "" : ",") + "\"total\":" + number + "}}";
+  }
+  return result;
+}
+
+}  // namespace voxel::client

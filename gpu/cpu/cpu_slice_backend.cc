@@ -1,0 +1,188 @@
+#include "gpu/cpu/cpu_slice_backend.h"
+
+#include <atomic>
+#include <cmath>
+#include <thread>
+
+#include "gpu/cpu/column_raster.h"
+#include "gpu/grid_space.h"
+#include "gpu/parallel_for.h"
+#include "gpu/cpu/cpu_surface.h"
+#include "gpu/voxelizer.h"
+
+namespace voxel::gpu {
+namespace {
+
+void ToggleBit(uint64_t* words, uint64_t bit) {
+  std::atomic_ref<uint64_t>(words[bit >> 6]).fetch_xor(uint64_t(1) << (bit & 63),
+                                                       std::memory_order_relaxed);
+}
+
+void SetBitAtomic(uint64_t* words, uint64_t bit) {
+  std::atomic_ref<uint64_t>(words[bit >> 6]).fetch_or(uint64_t(1) << (bit & 63),
+                                                      std::memory_order_relaxed);
+}
+
+// Bit index of voxel (x, y, z) in a BitVolume's word array.
+uint64_t VoxelBit(const BitVolume& v, uint32_t x, uint32_t y, uint32_t z) {
+  return (uint64_t(x) * v.dims().z + z) * v.row_words() * 64 + y;
+}
+
+glm::uvec3 FromFrame(int axis, uint32_t i, uint32_t j, uint32_t k) {
+  const auto frame = AxisFrame(axis);
+  glm::uvec3 p;
+  p[frame[0]] = i;
+  p[frame[1]] = j;
+  p[frame[2]] = k;
+  return p;
+}
+
+// Turns per-column toggles into parity: a running XOR along the axis.
+void PrefixXor(int axis, BitVolume* v, unsigned threads) {
+  const glm::uvec3 d = v->dims();
+  const size_t rw = v->row_words();
+  if (axis == 1) {
+    const uint64_t last_mask = v->LastWordMask();
+    ParallelFor(v->row_count(), threads, [&](size_t b, size_t e) {
+      for (size_t r = b; r < e; ++r) {
+        uint64_t* row = v->data() + r * rw;
+        uint64_t carry = 0;
+        for (size_t w = 0; w < rw; ++w) {
+          uint64_t x = row[w];
+          x ^= x << 1; x ^= x << 2; x ^= x << 4; x ^= x << 8; x ^= x << 16; x ^= x << 32;
+          x ^= carry;
+          carry = (x >> 63) ? ~uint64_t(0) : 0;
+          row[w] = x;
+        }
+        row[rw - 1] &= last_mask;
+      }
+    });
+  } else if (axis == 2) {
+    ParallelFor(d.x, threads, [&](size_t b, size_t e) {
+      for (size_t x = b; x < e; ++x)
+        for (uint32_t z = 1; z < d.z; ++z) {
+          uint64_t* row = v->Row(uint32_t(x), z);
+          const uint64_t* prev = v->Row(uint32_t(x), z - 1);
+          for (size_t w = 0; w < rw; ++w) row[w] ^= prev[w];
+        }
+    });
+  } else {
+    ParallelFor(d.z, threads, [&](size_t b, size_t e) {
+      for (uint32_t x = 1; x < d.x; ++x)
+        for (size_t z = b; z < e; ++z) {
+          uint64_t* row = v->Row(x, uint32_t(z));
+          const uint64_t* prev = v->Row(x - 1, uint32_t(z));
+          for (size_t w = 0; w < rw; ++w) row[w] ^= prev[w];
+        }
+    });
+  }
+}
+
+}  // namespace
+
+CpuSliceBackend::CpuSliceBackend(unsigned threads, CpuPrecision precision)
+    : threads_(threads ? threads : std::max(1u, std::thread::hardware_concurrency())),
+      precision_(precision) {}
+
+Status CpuSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) {
+  mesh_ = &mesh;
+  plan_ = &plan;
+  grid_ = grid;
+  if (precision_ == CpuPrecision::kExact) {
+    positions_ = GridPositionsExact(mesh, grid);
+  } else {
+    const std::vector<glm::vec3> rounded = GridPositions(mesh, grid);
+    positions_.assign(rounded.begin(), rounded.end());
+  }
+  if (diff_.dims() != grid.dims) diff_ = BitVolume(grid.dims);
+  return Status::Ok();
+}
+
+Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutput& out,
+                                   uint32_t* draws, const CancelToken& cancel) {
+  RETURN_IF_ERROR(cancel.Check());
+  const Pass& pass = plan_->passes[pass_index];
+  const auto frame = AxisFrame(axis);
+  const glm::uvec3 dims = grid_.dims;
+  const uint32_t nu = dims[frame[0]], nv = dims[frame[1]], n = dims[frame[2]];
+  const bool split = out.entries != nullptr;
+  // Toggles go straight into zeroed outputs; otherwise into scratch that is ORed in at the end.
+  BitVolume& diff_all = out.outputs_zero ? *out.parity : diff_;
+  BitVolume* diff_back = nullptr;
+  if (!out.outputs_zero) diff_.Clear();
+  if (split) {
+    if (out.outputs_zero) {
+      diff_back = out.entries;
+    } else {
+      if (diff_entries_.dims() != dims) diff_entries_ = BitVolume(dims);
+      diff_entries_.Clear();
+      diff_back = &diff_entries_;
+    }
+  }
+  for (uint32_t g : pass.groups) {
+    const Group& group = mesh_->groups[g];
+    const VoxelBox& box = plan_->boxes[g];
+    const uint32_t lo = pass.open ? 0 : box.lo[frame[2]];
+    const uint32_t hi = pass.open ? n : box.hi[frame[2]];
+    ParallelFor(group.triangle_count, threads_, [&](size_t b, size_t e) {
+      for (size_t t = group.first_triangle + b; t < group.first_triangle + e; ++t) {
+        const glm::uvec3 tri = mesh_->triangles[t];
+        const glm::dvec3 p[3] = {positions_[tri[0]], positions_[tri[1]], positions_[tri[2]]};
+        const int bits = precision_ == CpuPrecision::kExact ? kExactSubpixelBits : kGlSubpixelBits;
+        RasterizeColumns(axis, p, bits, nu, nv, [&](const ColumnHit& hit, bool covered) {
+          if (tie_sink_ && hit.on_edge) {
+            for (uint32_t k = 0; k < n; ++k) {
+              const glm::uvec3 c = FromFrame(axis, hit.i, hit.j, k);
+              SetBitAtomic(tie_sink_->data(), VoxelBit(*tie_sink_, c.x, c.y, c.z));
+            }
+          }
+          if (!covered) return;
+          const bool to_entries = split && !hit.front;
+          BitVolume* odd_columns = to_entries ? out.odd_entries : out.odd;
+          BitVolume& diff = to_entries ? *diff_back : diff_all;
+          if (pass.open && odd_columns) {
+            const glm::uvec3 c = FromFrame(axis, hit.i, hit.j, 0);
+            const uint32_t row = axis == 0 ? c.z : c.x;
+            const uint32_t bit = axis == 1 ? c.z : c.y;
+            ToggleBit(odd_columns->data(), uint64_t(row) * odd_columns->row_words() * 64 + bit);
+          }
+          // Voxel k toggles when its center k + 0.5 lies at or beyond the crossing: with the
+          // fill rule above every axis then counts a center on a face as [min, max).
+          const double first = std::ceil(hit.depth - 0.5);
+          if (tie_sink_) {
+            const double nearest = std::floor(hit.depth) + 0.5;
+            const double k = nearest - 0.5;
+            if (std::abs(hit.depth - nearest) <= hit.depth_tolerance && k >= 0 && k < n) {
+              const glm::uvec3 c = FromFrame(axis, hit.i, hit.j, uint32_t(k));
+              SetBitAtomic(tie_sink_->data(), VoxelBit(*tie_sink_, c.x, c.y, c.z));
+            }
+          }
+          const uint32_t k0 = first <= lo ? lo : (first >= hi ? hi : uint32_t(first));
+          if (k0 >= hi) return;
+          const glm::uvec3 c0 = FromFrame(axis, hit.i, hit.j, k0);
+          ToggleBit(diff.data(), VoxelBit(diff, c0.x, c0.y, c0.z));
+          if (hi < n) {
+            const glm::uvec3 c1 = FromFrame(axis, hit.i, hit.j, hi);
+            ToggleBit(diff.data(), VoxelBit(diff, c1.x, c1.y, c1.z));
+          }
+        });
+      }
+    });
+  }
+  if (draws) ++*draws;  // one "draw" per pass: the CPU needs no bit ranges or tiles
+  PrefixXor(axis, &diff_all, threads_);
+  if (!out.outputs_zero) out.parity->OrWith(diff_);
+  if (split) {
+    PrefixXor(axis, diff_back, threads_);
+    if (!out.outputs_zero) out.entries->OrWith(diff_entries_);
+  }
+  return Status::Ok();
+}
+
+Status CpuSliceBackend::RenderSurface(BitVolume* surface, const CancelToken& cancel) {
+  RETURN_IF_ERROR(cancel.Check());
+  SurfaceVoxelsCpu(positions_, mesh_->triangles, threads_, surface, tie_sink_);
+  return Status::Ok();
+}
+
+}  // namespace voxel::gpu

@@ -1,0 +1,75 @@
+#include "gpu/gl/gl_objects.h"
+
+#include <cstdio>
+#include <vector>
+
+namespace voxel::gpu {
+namespace {
+
+StatusOr<GLuint> Compile(GLenum type, const std::string& source) {
+  const GLuint shader = glCreateShader(type);
+  const char* text = source.c_str();
+  glShaderSource(shader, 1, &text, nullptr);
+  glCompileShader(shader);
+  GLint ok = 0;
+  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    GLint length = 0;
+    glGetShaderiv(shader, GL_INFO_LOG_LENGTH, &length);
+    std::vector<char> log(std::max(1, length));
+    glGetShaderInfoLog(shader, length, nullptr, log.data());
+    glDeleteShader(shader);
+    return Internal(std::string("GL shader compile failed: ") + log.data());
+  }
+  return shader;
+}
+
+StatusOr<GlProgram> Link(const std::vector<GLuint>& shaders) {
+  GlProgram program(glCreateProgram());
+  for (GLuint s : shaders) glAttachShader(program.get(), s);
+  glLinkProgram(program.get());
+  for (GLuint s : shaders) glDeleteShader(s);
+  GLint ok = 0;
+  glGetProgramiv(program.get(), GL_LINK_STATUS, &ok);
+  if (!ok) {
+    GLint length = 0;
+    glGetProgramiv(program.get(), GL_INFO_LOG_LENGTH, &length);
+    std::vector<char> log(std::max(1, length));
+    glGetProgramInfoLog(program.get(), length, nullptr, log.data());
+    return Internal(std::string("GL program link failed: ") + log.data());
+  }
+  return program;
+}
+
+}  // namespace
+
+StatusOr<GlProgram> LinkProgram(const std::string& vertex_source, const std::string& fragment_source) {
+  ASSIGN_OR_RETURN(GLuint vs, Compile(GL_VERTEX_SHADER, vertex_source));
+  StatusOr<GLuint> fs = Compile(GL_FRAGMENT_SHADER, fragment_source);
+  if (!fs.ok()) {
+    glDeleteShader(vs);
+    return fs.status();
+  }
+  return Link({vs, fs.value()});
+}
+
+StatusOr<GlProgram> LinkComputeProgram(const std::string& compute_source) {
+  ASSIGN_OR_RETURN(GLuint cs, Compile(GL_COMPUTE_SHADER, compute_source));
+  return Link({cs});
+}
+
+Status CheckGlError(const char* what) {
+  const GLenum error = glGetError();
+  if (error == GL_NO_ERROR) return Status::Ok();
+  const char* name = error == GL_OUT_OF_MEMORY ? "GL_OUT_OF_MEMORY"
+                     : error == GL_INVALID_OPERATION ? "GL_INVALID_OPERATION"
+                     : error == GL_INVALID_VALUE ? "GL_INVALID_VALUE"
+                     : error == GL_INVALID_ENUM ? "GL_INVALID_ENUM"
+                     : error == GL_INVALID_FRAMEBUFFER_OPERATION ? "GL_INVALID_FRAMEBUFFER_OPERATION"
+                     : "GL error";
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "GL: %s (0x%04x) during %s", name, error, what);
+  return Unavailable(buf);
+}
+
+}  // namespace voxel::gpu

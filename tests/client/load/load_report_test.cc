@@ -1,0 +1,125 @@
+#include "client/load/invalid_requests.h"
+#include "client/load/load_report.h"
+
+#include <algorithm>
+#include <random>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "client/load/latency_stats.h"
+
+namespace voxel::client {
+namespace {
+
+TEST(LatencyStatsTest, NearestRankPercentilesAndABucketForEveryCall) {
+  std::vector<double> ms;
+  for (int i = 1; i <= 200; ++i) ms.push_back(double(i));
+  std::shuffle(ms.begin(), ms.end(), std::mt19937(3));
+  const LatencySummary s = SummarizeLatencies(ms, 10);
+  EXPECT_EQ(s.count, 200u);
+  EXPECT_EQ(s.min_ms, 1.0);
+  EXPECT_EQ(s.max_ms, 200.0);
+  EXPECT_DOUBLE_EQ(s.mean_ms, 100.5);
+  EXPECT_EQ(s.p50_ms, 100.0);
+  EXPECT_EQ(s.p90_ms, 180.0);
+  EXPECT_EQ(s.p95_ms, 190.0);
+  EXPECT_EQ(s.p99_ms, 198.0);
+  ASSERT_EQ(s.histogram.size(), 10u);
+  size_t total = 0;
+  for (const auto& b : s.histogram) total += b.count;
+  EXPECT_EQ(total, 200u);
+  EXPECT_EQ(s.histogram.back().upper_ms, 200.0);
+  EXPECT_EQ(s.histogram.front().count, 20u);  // 1..20.9
+}
+
+TEST(LatencyStatsTest, EmptyAndSingle) {
+  EXPECT_EQ(SummarizeLatencies({}).count, 0u);
+  const LatencySummary one = SummarizeLatencies({7.5});
+  EXPECT_EQ(one.p99_ms, 7.5);
+  size_t total = 0;
+  for (const auto& b : one.histogram) total += b.count;
+  EXPECT_EQ(total, 1u);
+}
+
+TEST(LoadReportTest, CountsCodesAndMessagesAndFormatsEveryKey) {
+  LoadRun run;
+  run.wall_s = 2.0;
+  for (int i = 0; i < 6; ++i) {
+    CallRecord ok;
+    ok.latency_ms = 10.0 + i;
+    ok.voxels = 1000;
+    ok.upload_bytes = 500'000;
+    run.calls.push_back(ok);
+  }
+  CallRecord refused;
+  refused.code = StatusCode::kResourceExhausted;
+  refused.message = "queue full";
+  refused.latency_ms = 1.0;
+  run.calls.push_back(refused);
+  run.calls.push_back(refused);
+  const LoadReport r = SummarizeLoad(run);
+  EXPECT_EQ(r.count, 8u);
+  EXPECT_EQ(r.errors, 2u);
+  EXPECT_DOUBLE_EQ(r.error_rate, 0.25);
+  EXPECT_DOUBLE_EQ(r.rps, 4.0);
+  EXPECT_DOUBLE_EQ(r.voxels_per_s, 3000.0);
+  EXPECT_DOUBLE_EQ(r.upload_mb_per_s, 1.5);  // 6 x 0.5 MB in 2 s
+  EXPECT_EQ(r.status_codes.at("OK"), 6u);
+  EXPECT_EQ(r.status_codes.at("RESOURCE_EXHAUSTED"), 2u);
+  EXPECT_EQ(r.error_messages.at("RESOURCE_EXHAUSTED: queue full"), 2u);
+
+  const std::string json = FormatJson(r);
+  for (const char* key : {"\"count\":8", "\"errors\":2", "\"rps\":4.000", "\"latency_ms\":{",
+                          "\"p50\":", "\"p90\":", "\"p99\":", "\"max\":15.000",
+                          "\"status_codes\":{\"OK\":6,\"RESOURCE_EXHAUSTED\":2}", "\"histogram\":["})
+    EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
+  const std::string text = FormatText(r);
+  EXPECT_NE(text.find("RESOURCE_EXHAUSTED: 2"), std::string::npos) << text;
+  EXPECT_NE(text.find("[2] RESOURCE_EXHAUSTED: queue full"), std::string::npos) << text;
+  const std::string csv = FormatCsv(r);
+  EXPECT_NE(csv.find("\n8,2,0.250,"), std::string::npos) << csv;
+}
+
+TEST(LoadReportTest, InvalidRequestsCountAsErrorsOnlyWhenRefusedWithAnotherCode) {
+  LoadRun run;
+  run.wall_s = 1.0;
+  CallRecord ok;
+  CallRecord refused;
+  refused.code = StatusCode::kInvalidArgument;
+  refused.expected = StatusCode::kInvalidArgument;
+  refused.message = "mesh_chunk: not a Draco mesh";
+  CallRecord accepted;  // an invalid request the server voxelized: a finding
+  accepted.expected = StatusCode::kInvalidArgument;
+  CallRecord crashed;  // an invalid request that broke the call
+  crashed.code = StatusCode::kUnavailable;
+  crashed.expected = StatusCode::kInvalidArgument;
+  crashed.message = "Socket closed";
+  run.calls = {ok, ok, refused, refused, refused, accepted, crashed};
+  const LoadReport r = SummarizeLoad(run);
+  EXPECT_EQ(r.count, 7u);
+  EXPECT_EQ(r.verified, 3u);  // the two valid calls and the accepted invalid one
+  EXPECT_EQ(r.invalid_sent, 5u);
+  EXPECT_EQ(r.invalid_refused, 3u);
+  EXPECT_EQ(r.errors, 2u);
+  EXPECT_EQ(r.error_messages.at("OK:  (expected INVALID_ARGUMENT)"), 1u);
+  EXPECT_EQ(r.error_messages.at("UNAVAILABLE: Socket closed (expected INVALID_ARGUMENT)"), 1u);
+  EXPECT_EQ(r.error_messages.count("INVALID_ARGUMENT: mesh_chunk: not a Draco mesh"), 0u);
+  const std::string json = FormatJson(r);
+  EXPECT_NE(json.find("\"invalid\":{\"sent\":5,\"refused_as_expected\":3}"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"verified\":3"), std::string::npos) << json;
+}
+
+// The server refusing each kind is VoxelizeServiceTest.EveryInvalidRequestKindGetsItsExpectedCode.
+TEST(InvalidRequestsTest, EveryKindExpectsInvalidArgumentAndIsDeterministic) {
+  voxelizer::v1::VoxelizeOptions options;
+  options.set_resolution(32);
+  const std::vector<InvalidRequest> kinds = MakeInvalidRequests(std::string(100, 'x'), options);
+  ASSERT_GE(kinds.size(), 8u);
+  for (const InvalidRequest& k : kinds) EXPECT_EQ(k.expected, StatusCode::kInvalidArgument) << k.name;
+  EXPECT_EQ(kinds[0].draco.size(), 50u) << kinds[0].name;
+  EXPECT_EQ(MakeInvalidRequests("abc", options)[1].draco, kinds[1].draco) << "deterministic";
+}
+
+}  // namespace
+}  // namespace voxel::client
