@@ -12,6 +12,8 @@ RUN bash /src/scripts/install-deps.sh --build-only && rm -rf /var/lib/apt/lists/
 COPY CMakeLists.txt /src/
 COPY proto /src/proto
 COPY common /src/common
+COPY io /src/io
+COPY rpc /src/rpc
 COPY gpu /src/gpu
 COPY client /src/client
 COPY server /src/server

@@ -18,7 +18,6 @@ add_library(voxel_cli STATIC
   cli/file_plan.cc
   cli/file_voxelizer.cc
   cli/flag_values.cc
-  cli/json_text.cc
   cli/progress_display.cc
   cli/retry_policy.cc
 )

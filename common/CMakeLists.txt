@@ -8,4 +8,4 @@ add_library(voxel_common STATIC
   rle.cc
   status.cc
 )
-target_link_libraries(voxel_common PUBLIC glm::glm PRIVATE ZLIB::ZLIB)
+target_link_libraries(voxel_common PUBLIC glm::glm nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)

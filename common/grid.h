@@ -32,8 +32,8 @@ struct GridOptions {
   uint32_t padding = 0;            // empty voxels added on every side
   bool cubic = false;              // make nx == ny == nz (binvox needs it); the box stays centered
   uint32_t max_dim = 4096;         // refuse grids with a longer axis
-  // Refuse grids with more voxels (RESOURCE_EXHAUSTED): the engine holds about eight bit
-  // volumes of the grid at once, so 2^31 voxels is ~2 GiB of working memory.
+  // Refuse grids with more voxels (RESOURCE_EXHAUSTED). What a job then holds is
+  // gpu::JobVolumeBytes (gpu/voxelizer.h).
   uint64_t max_voxels = uint64_t(1) << 31;
 };
 

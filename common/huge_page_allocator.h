@@ -1,9 +1,7 @@
-// std::allocator for big buffers that asks Linux for transparent huge pages.
-//
-// Volumes are tens to hundreds of MiB and are touched once, right after allocation. With 4 KiB
-// pages each page is a fault, and in this VM a fault costs ~10 us: a fresh 1024^3 result volume
-// took ~250 ms to zero. With 2 MiB pages (THP in "madvise" mode, the Debian default) that is 512x
-// fewer faults. Small buffers use plain operator new.
+// std::allocator for big buffers (bit volumes): blocks of 4 MiB and more are 2 MiB aligned and
+// advised MADV_HUGEPAGE, so Linux backs them with transparent huge pages where it can (fewer page
+// faults on first touch; figures in docs/engine.md, section 7). Smaller blocks use operator new.
+// Stateless; any instance frees what any other allocated. Throws std::bad_alloc.
 #pragma once
 
 #include <cstddef>

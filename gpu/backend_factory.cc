@@ -11,11 +11,9 @@ namespace voxel::gpu {
 
 namespace {
 
-// llvmpipe allocates and frees large blocks on every draw, and jobs do the same with volumes.
-// With glibc's defaults freed memory is trimmed from the heap top or unmapped, and the next
-// allocation page-faults it back in: measured here, draws at 1024^3 took 2.4 s instead of 0.36 s.
-// So freed memory stays in the process (trim threshold 1 GiB) and blocks up to 32 MiB, glibc's
-// largest allowed mmap threshold, come from the heap. Bigger volumes are reused by the engine.
+// Large blocks freed by llvmpipe's draws and by jobs stay mapped, so the next allocation does not
+// page-fault them back in (the figures: docs/engine.md, section 7). 32 MiB is glibc's largest
+// mmap threshold; bigger volumes are reused by the engine.
 void KeepLargeAllocationsMapped() {
   static std::once_flag once;
   std::call_once(once, [] {

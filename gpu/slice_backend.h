@@ -1,5 +1,5 @@
 // What the engine asks of a renderer: the parity slicemap of one pass along one axis, and the
-// conservative surface. GL (gpu/gl_slice_backend.h) and CPU (gpu/cpu_slice_backend.h) follow
+// conservative surface. GL (gpu/gl/gl_slice_backend.h) and CPU (gpu/cpu/cpu_slice_backend.h) follow
 // the same rules, so their outputs agree voxel for voxel except at near-ties:
 //  - Columns: the column of axis a through voxel centers; a triangle covers a column when the
 //    column's center lies inside its projection, with vertices snapped to 1/256 voxel (the GL

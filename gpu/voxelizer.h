@@ -66,13 +66,24 @@ struct VoxelizeStats {
   std::string backend;                      // "gl: <renderer>" or "cpu"
 };
 
+// The most grid-sized bit volumes one job holds at once (per-axis parities and solids, exits,
+// entries, leak estimates, the result, the surface), with room for allocator slack. The one
+// statement of the engine's working set: admission (server/job_queue.cc) and the limits in
+// docs/engine.md use it.
+inline constexpr uint64_t kMaxVolumesPerJob = 12;
+
+// Bytes of the bit volumes a job over `grid` holds at most.
+inline uint64_t JobVolumeBytes(const Grid& grid) {
+  return (grid.VoxelCount() + 7) / 8 * kMaxVolumesPerJob;
+}
+
 struct VoxelizeResult {
   BitVolume volume;
   VoxelizeStats stats;
 };
 
-// One per-axis rendering engine. Implementations: GlSliceBackend (gpu/gl_slice_backend.h) and
-// CpuSliceBackend (gpu/cpu_slice_backend.h). Not thread-safe: one job at a time per instance.
+// One per-axis rendering engine. Implementations: GlSliceBackend (gpu/gl/gl_slice_backend.h) and
+// CpuSliceBackend (gpu/cpu/cpu_slice_backend.h). Not thread-safe: one job at a time per instance.
 class SliceBackend;
 
 // Runs jobs on one backend, one job at a time (it is not thread-safe: give each worker its own).

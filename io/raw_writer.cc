@@ -5,34 +5,27 @@
 #include <algorithm>
 #include <bit>
 #include <cstdint>
-#include <cstdio>
 #include <vector>
 
+#include "common/json_dump.h"
 #include "io/volume_formats.h"
 
 namespace voxel::io {
 namespace {
 
-std::string Number(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.17g", value);
-  return text;
-}
-
 std::string Sidecar(const BitVolume& volume, const Grid& grid) {
   const glm::uvec3 d = grid.dims;
-  return "{\n"
-         "  \"dims\": [" + std::to_string(d.x) + ", " + std::to_string(d.y) + ", " +
-         std::to_string(d.z) + "],\n"
-         "  \"origin\": [" + Number(grid.origin.x) + ", " + Number(grid.origin.y) + ", " +
-         Number(grid.origin.z) + "],\n"
-         "  \"voxel_size\": " + Number(grid.voxel_size) + ",\n"
-         "  \"order\": \"x-fastest\",\n"
-         "  \"index\": \"x + nx * (y + ny * z)\",\n"
-         "  \"dtype\": \"uint8\",\n"
-         "  \"values\": {\"empty\": 0, \"solid\": 1},\n"
-         "  \"solid_voxels\": " + std::to_string(volume.Count()) + "\n"
-         "}\n";
+  const nlohmann::ordered_json sidecar = {
+      {"dims", {d.x, d.y, d.z}},
+      {"origin", {grid.origin.x, grid.origin.y, grid.origin.z}},
+      {"voxel_size", grid.voxel_size},
+      {"order", "x-fastest"},
+      {"index", "x + nx * (y + ny * z)"},
+      {"dtype", "uint8"},
+      {"values", {{"empty", 0}, {"solid", 1}}},
+      {"solid_voxels", volume.Count()},
+  };
+  return DumpJson(sidecar, 2) + "\n";
 }
 
 }  // namespace

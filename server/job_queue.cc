@@ -2,14 +2,12 @@
 
 #include <string>
 
+#include "gpu/voxelizer.h"
+
 namespace voxel::server {
 
-// Per-axis votes and parities, exits, entries, the result and the surface: measured peaks are
-// near ten grid-sized bit volumes; twelve leaves room for allocator slack.
-constexpr uint64_t kVolumesPerJob = 12;
-
 uint64_t EstimateJobBytes(const Grid& grid, uint64_t upload_bytes, uint64_t mesh_bytes) {
-  return (grid.VoxelCount() + 7) / 8 * kVolumesPerJob + upload_bytes + mesh_bytes;
+  return gpu::JobVolumeBytes(grid) + upload_bytes + mesh_bytes;
 }
 
 JobQueue::Ticket::~Ticket() {

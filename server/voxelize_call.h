@@ -1,19 +1,11 @@
 // One Voxelize call, as a gRPC callback reactor: read options and mesh chunks, validate and
 // decode on half-close, admit, run on a pool worker, stream header, runs..., summary.
 //
-// Lifecycle and threads:
-//  - Created by the service on a gRPC thread; deletes itself in OnDone, which gRPC calls only
-//    after Finish. Finish is never called while a job is with the pool, so the pool's answer
-//    (on a worker thread) always finds the call alive; the answer comes exactly once, also when
-//    the pool drops the job unrun (pool_job.h).
-//  - One operation in flight at a time: one read while uploading, then one write while
-//    streaming, each next one started from the previous one's completion. So the phases never
-//    overlap and need no lock (ReactionOrder shows that order to TSan); only OnCancel runs
-//    concurrently, and it touches only atomics (the cancel token, deadline_passed_).
-//  - The volume is encoded a piece at a time as writes complete (volume_chunker.h): a slow
-//    client holds its volume and one message, never a worker.
-//  - Client cancellation and the deadline cancel the token, which stops a queued job before it
-//    runs and a running one between passes; the worker is then free for the next job.
+// Lifetime: created by the service on a gRPC thread, deletes itself in OnDone (after Finish).
+// Finish is never called while the job is with the pool, so the pool's one answer always finds
+// the call alive. Threads: one operation in flight at a time, so the reactions need no lock;
+// only OnCancel runs concurrently and touches only atomics. The call's design (backpressure,
+// cancellation) is in server/README.md.
 #pragma once
 
 #include <atomic>

@@ -18,6 +18,7 @@ target_link_libraries(voxel_test_shapes PUBLIC voxel_common)
 add_executable(common_tests
   common/bit_volume_test.cc
   common/grid_test.cc
+  common/json_dump_test.cc
   common/rle_test.cc
   support/shapes_test.cc
 )
@@ -156,3 +157,8 @@ add_test(NAME SoakShort
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/soak_test.sh ${CMAKE_BINARY_DIR}
                  ${CMAKE_SOURCE_DIR}/tests/data)
 set_tests_properties(SoakShort PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# The include rules of docs/architecture.md (server never includes client/, gpu/ no gRPC, ...),
+# on this tree and on copies that each break one rule.
+add_test(NAME IncludeRules
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layout/include_rules_test.sh ${CMAKE_SOURCE_DIR})

@@ -6,11 +6,11 @@
 #include <random>
 #include <thread>
 
-#include "client/cli/json_text.h"
-#include "io/mesh_loading.h"
 #include "client/lib/upload_encoding.h"
 #include "common/grid.h"
+#include "common/json_dump.h"
 #include "gpu/backend_factory.h"
+#include "io/mesh_loading.h"
 
 namespace voxel::client {
 
@@ -210,29 +210,20 @@ FileResult FileVoxelizer::Run(const PlannedFile& file, unsigned worker, const St
   if (result.attempts > 1) result.summary += ", " + std::to_string(result.attempts) + " attempts";
 
   if (options_.stats) {
-    std::string& j = result.stats_json;
-    j = "{\"input\":" + JsonString(file.input);
-    j += ",\"triangles\":" + std::to_string(v.triangles);
-    j += ",\"dropped\":" + std::to_string(v.dropped);
-    j += ",\"groups\":" + std::to_string(v.groups);
-    if (v.components >= 0) j += ",\"components\":" + std::to_string(v.components);
-    if (v.open_groups >= 0) j += ",\"open_groups\":" + std::to_string(v.open_groups);
-    j += ",\"passes\":" + std::to_string(v.passes);
-    j += ",\"dims\":[" + std::to_string(v.grid.dims.x) + "," + std::to_string(v.grid.dims.y) + "," +
-         std::to_string(v.grid.dims.z) + "]";
-    j += ",\"solid_voxels\":" + std::to_string(v.solid);
-    j += ",\"backend\":" + JsonString(v.where);
-    if (!v.upload.empty()) j += ",\"upload\":" + JsonString(v.upload);
-    j += ",\"attempts\":" + std::to_string(result.attempts);
-    j += ",\"ms\":{";
-    for (size_t i = 0; i < v.stage_ms.size(); ++i) {
-      char number[64];
-      std::snprintf(number, sizeof number, "%.3f", v.stage_ms[i].second);
-      j += (i ? "," : "") + JsonString(v.stage_ms[i].first) + ":" + number;
-    }
-    char number[64];
-    std::snprintf(number, sizeof number, "%.3f", total_ms);
-    j += std::string(v.stage_ms.empty() ? "" : ",") + "\"total\":" + number + "}}";
+    nlohmann::ordered_json j = {{"input", file.input},   {"triangles", v.triangles}, {"dropped", v.dropped},
+                        {"groups", v.groups}};
+    if (v.components >= 0) j["components"] = v.components;
+    if (v.open_groups >= 0) j["open_groups"] = v.open_groups;
+    j["passes"] = v.passes;
+    j["dims"] = {v.grid.dims.x, v.grid.dims.y, v.grid.dims.z};
+    j["solid_voxels"] = v.solid;
+    j["backend"] = v.where;
+    if (!v.upload.empty()) j["upload"] = v.upload;
+    j["attempts"] = result.attempts;
+    nlohmann::ordered_json& ms = j["ms"] = nlohmann::ordered_json::object();
+    for (const auto& [stage, stage_ms] : v.stage_ms) ms[stage] = Thousandths(stage_ms);
+    ms["total"] = Thousandths(total_ms);
+    result.stats_json = DumpJson(j);
   }
   return result;
 }

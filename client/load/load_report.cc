@@ -2,7 +2,7 @@
 
 #include <cstdio>
 
-#include "client/cli/json_text.h"
+#include "common/json_dump.h"
 
 namespace voxel::client {
 namespace {
@@ -11,12 +11,6 @@ std::string Number(double v) {
   char text[64];
   std::snprintf(text, sizeof text, "%.3f", v);
   return text;
-}
-
-std::string JsonCounts(const std::map<std::string, uint64_t>& counts) {
-  std::string out = "{";
-  for (const auto& [key, n] : counts) out += (out.size() > 1 ? "," : "") + JsonString(key) + ":" + std::to_string(n);
-  return out + "}";
 }
 
 }  // namespace
@@ -91,27 +85,32 @@ std::string FormatText(const LoadReport& r) {
 
 std::string FormatJson(const LoadReport& r) {
   const LatencySummary& l = r.latency;
-  std::string j = "{\"count\":" + std::to_string(r.count);
-  j += ",\"errors\":" + std::to_string(r.errors);
-  j += ",\"error_rate\":" + Number(r.error_rate);
-  j += ",\"verified\":" + std::to_string(r.verified);
-  j += ",\"invalid\":{\"sent\":" + std::to_string(r.invalid_sent) +
-       ",\"refused_as_expected\":" + std::to_string(r.invalid_refused) + "}";
-  j += ",\"duration_s\":" + Number(r.duration_s);
-  j += ",\"rps\":" + Number(r.rps);
-  j += ",\"voxels_per_s\":" + Number(r.voxels_per_s);
-  j += ",\"upload_mb_per_s\":" + Number(r.upload_mb_per_s);
-  j += ",\"latency_ms\":{\"min\":" + Number(l.min_ms) + ",\"mean\":" + Number(l.mean_ms) +
-       ",\"p50\":" + Number(l.p50_ms) + ",\"p90\":" + Number(l.p90_ms) + ",\"p95\":" +
-       Number(l.p95_ms) + ",\"p99\":" + Number(l.p99_ms) + ",\"max\":" + Number(l.max_ms) + "}";
-  j += ",\"histogram\":[";
-  for (size_t i = 0; i < l.histogram.size(); ++i) {
-    j += std::string(i ? "," : "") + "{\"le_ms\":" + Number(l.histogram[i].upper_ms) +
-         ",\"count\":" + std::to_string(l.histogram[i].count) + "}";
-  }
-  j += "],\"status_codes\":" + JsonCounts(r.status_codes);
-  j += ",\"error_messages\":" + JsonCounts(r.error_messages) + "}";
-  return j + "\n";
+  nlohmann::ordered_json histogram = nlohmann::ordered_json::array();
+  for (const LatencySummary::Bucket& bucket : l.histogram)
+    histogram.push_back({{"le_ms", Thousandths(bucket.upper_ms)}, {"count", bucket.count}});
+  const nlohmann::ordered_json j = {
+      {"count", r.count},
+      {"errors", r.errors},
+      {"error_rate", Thousandths(r.error_rate)},
+      {"verified", r.verified},
+      {"invalid", {{"sent", r.invalid_sent}, {"refused_as_expected", r.invalid_refused}}},
+      {"duration_s", Thousandths(r.duration_s)},
+      {"rps", Thousandths(r.rps)},
+      {"voxels_per_s", Thousandths(r.voxels_per_s)},
+      {"upload_mb_per_s", Thousandths(r.upload_mb_per_s)},
+      {"latency_ms",
+       {{"min", Thousandths(l.min_ms)},
+        {"mean", Thousandths(l.mean_ms)},
+        {"p50", Thousandths(l.p50_ms)},
+        {"p90", Thousandths(l.p90_ms)},
+        {"p95", Thousandths(l.p95_ms)},
+        {"p99", Thousandths(l.p99_ms)},
+        {"max", Thousandths(l.max_ms)}}},
+      {"histogram", std::move(histogram)},
+      {"status_codes", r.status_codes},
+      {"error_messages", r.error_messages},
+  };
+  return DumpJson(j) + "\n";
 }
 
 std::string FormatCsv(const LoadReport& r) {

@@ -1,4 +1,4 @@
-// The GL backend: XOR slicemaps on a headless EGL context (DESIGN.md section 2).
+// The GL backend: XOR slicemaps on a headless EGL context (docs/engine.md section 3; the method is the paper "Adaptable Voxelization").
 //
 // Per pass and axis: orthographic draw of the pass's triangles onto a tile of up to
 // kMaxTileSize^2 columns with up to 8 RGBA32UI attachments (1024 slices per bit range), then

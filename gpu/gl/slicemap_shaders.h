@@ -1,4 +1,4 @@
-// GLSL of the XOR slicemap pass (DESIGN.md section 2). One fragment per covered column sets the
+// GLSL of the XOR slicemap pass (docs/engine.md section 3; the method is the paper "Adaptable Voxelization"). One fragment per covered column sets the
 // bits of every voxel whose center lies behind the crossing, within the group's clip range;
 // glLogicOp(GL_XOR) turns the draw into per-column parity.
 #pragma once

@@ -6,6 +6,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "client/load/latency_stats.h"
 
@@ -69,11 +70,19 @@ TEST(LoadReportTest, CountsCodesAndMessagesAndFormatsEveryKey) {
   EXPECT_EQ(r.status_codes.at("RESOURCE_EXHAUSTED"), 2u);
   EXPECT_EQ(r.error_messages.at("RESOURCE_EXHAUSTED: queue full"), 2u);
 
-  const std::string json = FormatJson(r);
-  for (const char* key : {"\"count\":8", "\"errors\":2", "\"rps\":4.000", "\"latency_ms\":{",
-                          "\"p50\":", "\"p90\":", "\"p99\":", "\"max\":15.000",
-                          "\"status_codes\":{\"OK\":6,\"RESOURCE_EXHAUSTED\":2}", "\"histogram\":["})
-    EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
+  const std::string text_json = FormatJson(r);
+  ASSERT_TRUE(nlohmann::json::accept(text_json)) << text_json;
+  const nlohmann::json json = nlohmann::json::parse(text_json);
+  EXPECT_EQ(json["count"], 8) << text_json;
+  EXPECT_EQ(json["errors"], 2);
+  EXPECT_EQ(json["rps"], 4.0);
+  EXPECT_EQ(json["latency_ms"]["max"], 15.0);
+  for (const char* key : {"p50", "p90", "p99"}) EXPECT_TRUE(json["latency_ms"][key].is_number()) << key;
+  EXPECT_EQ(json["status_codes"], (nlohmann::json{{"OK", 6}, {"RESOURCE_EXHAUSTED", 2}}));
+  EXPECT_EQ(json["error_messages"], (nlohmann::json{{"RESOURCE_EXHAUSTED: queue full", 2}}));
+  uint64_t bucketed = 0;
+  for (const nlohmann::json& bucket : json["histogram"]) bucketed += bucket["count"].get<uint64_t>();
+  EXPECT_EQ(bucketed, 8u) << "the histogram counts every call";
   const std::string text = FormatText(r);
   EXPECT_NE(text.find("RESOURCE_EXHAUSTED: 2"), std::string::npos) << text;
   EXPECT_NE(text.find("[2] RESOURCE_EXHAUSTED: queue full"), std::string::npos) << text;
@@ -105,9 +114,9 @@ TEST(LoadReportTest, InvalidRequestsCountAsErrorsOnlyWhenRefusedWithAnotherCode)
   EXPECT_EQ(r.error_messages.at("OK:  (expected INVALID_ARGUMENT)"), 1u);
   EXPECT_EQ(r.error_messages.at("UNAVAILABLE: Socket closed (expected INVALID_ARGUMENT)"), 1u);
   EXPECT_EQ(r.error_messages.count("INVALID_ARGUMENT: mesh_chunk: not a Draco mesh"), 0u);
-  const std::string json = FormatJson(r);
-  EXPECT_NE(json.find("\"invalid\":{\"sent\":5,\"refused_as_expected\":3}"), std::string::npos) << json;
-  EXPECT_NE(json.find("\"verified\":3"), std::string::npos) << json;
+  const nlohmann::json json = nlohmann::json::parse(FormatJson(r));
+  EXPECT_EQ(json["invalid"], (nlohmann::json{{"sent", 5}, {"refused_as_expected", 3}}));
+  EXPECT_EQ(json["verified"], 3);
 }
 
 // The server refusing each kind is VoxelizeServiceTest.EveryInvalidRequestKindGetsItsExpectedCode.
