@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # End to end: voxelize through a real voxelizer-server and in-process gives the same binvox
 # bytes, for an OBJ (encoded by the client) and a .drc (sent as it is), and a bad request
-# fails with the server's message while the server keeps serving.
+# fails with the server's message while the server keeps serving; --stats prints valid JSON.
 # usage: cli_server_e2e_test.sh BUILD_DIR DATA_DIR
 set -euo pipefail
 build=$1
@@ -30,5 +30,18 @@ elif ! grep -q "resolution" "$work/err"; then
 fi
 "$build/client/voxelize" "$data/teapot.obj" -o "$work/after.binvox" -r 16 --server "$target" ||
   { echo "FAIL: the server stopped serving after a bad request"; fail=1; }
-if [ $fail = 0 ]; then echo "4 passed, 0 failed"; else echo "e2e failed"; fi
+# --stats: one JSON object per file, valid JSON even for a file name that is not UTF-8.
+odd="$work/caf$(printf '\351').obj"
+cp "$data/teapot.obj" "$odd"
+"$build/client/voxelize" "$odd" -o "$work/odd.binvox" -r 16 --server "$target" --stats --quiet > "$work/stats"
+if ! python3 -c '
+import json, sys
+r = json.loads(open(sys.argv[1], "rb").read().decode("utf-8"))
+assert r["input"].endswith("caf\ufffd.obj"), r["input"]
+assert r["dims"][0] == 16 or max(r["dims"]) == 16, r["dims"]
+assert r["solid_voxels"] > 0 and r["ms"]["total"] > 0 and r["attempts"] == 1, r
+' "$work/stats"; then
+  echo "FAIL: --stats did not print the expected JSON: $(cat "$work/stats")"; fail=1
+fi
+if [ $fail = 0 ]; then echo "5 passed, 0 failed"; else echo "e2e failed"; fi
 exit $fail
