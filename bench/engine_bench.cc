@@ -1,33 +1,49 @@
-// engine_bench MESH -r N [--method M] [--backend gl|cpu] [--repeat K] [--json] [--mode M]
-//                       [--no-batching] [--vote leak-aware|plain] [--grouping adaptive|components]
-// Runs one voxelization job K times on one warm backend (context and framebuffers reused) and
-// prints the cold first run and the median of each stage over the warm runs.
+// engine_bench MESH -r N [options]: runs one voxelization job K times on one warm backend
+// (context and framebuffers reused) and prints the cold first run, the median of each stage over
+// the warm runs and the process's peak RSS. --help lists the options.
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <cstdio>
-#include <cstdlib>
 #include <map>
 #include <string>
 #include <vector>
 
-#include "io/mesh_loading.h"
+#include <CLI/CLI.hpp>
+
 #include "common/grid.h"
+#include "common/json_dump.h"
 #include "gpu/backend_factory.h"
 #include "gpu/option_names.h"
 #include "gpu/voxelizer.h"
+#include "io/mesh_loading.h"
 
 namespace {
-
-int Usage() {
-  std::fprintf(stderr,
-               "usage: engine_bench MESH -r N [--method grouped|traditional|x|y|z] "
-               "[--backend gl|cpu] [--repeat K] [--json] [--mode solid|surface|solid+surface] "
-               "[--no-batching] [--vote leak-aware|plain] [--grouping adaptive|components]\n");
-  return 2;
-}
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0.0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
+}
+
+// Peak resident set of this process so far, in MiB (Linux reports ru_maxrss in KiB).
+double PeakRssMib() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return double(usage.ru_maxrss) / 1024.0;
+}
+
+// An option whose text value is turned into an enum by one of gpu/option_names.h's parsers.
+template <typename T, typename Parse>
+void AddNamed(CLI::App& app, const std::string& flag, T* value, Parse parse, const std::string& help) {
+  app.add_option_function<std::string>(
+         flag,
+         [value, parse, flag](const std::string& text) {
+           auto parsed = parse(text);
+           if (!parsed) throw CLI::ValidationError(flag, "unknown value '" + text + "'");
+           *value = *parsed;
+         },
+         help)
+      ->type_name("NAME");
 }
 
 }  // namespace
@@ -41,53 +57,35 @@ int main(int argc, char** argv) {
   backend_options.kind = gpu::BackendKind::kGl;
   int repeat = 5;
   bool json = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
-    if (a == "-r") {
-      const char* v = next();
-      if (!v) return Usage();
-      grid_options.resolution = uint32_t(std::strtoul(v, nullptr, 10));
-    } else if (a == "--method") {
-      const char* v = next();
-      auto m = v ? gpu::ParseMethod(v) : std::nullopt;
-      if (!m) return Usage();
-      options.method = *m;
-    } else if (a == "--mode") {
-      const char* v = next();
-      auto m = v ? gpu::ParseMode(v) : std::nullopt;
-      if (!m) return Usage();
-      options.mode = *m;
-    } else if (a == "--vote") {
-      const char* v = next();
-      auto m = v ? gpu::ParseVote(v) : std::nullopt;
-      if (!m) return Usage();
-      options.vote = *m;
-    } else if (a == "--grouping") {
-      const char* v = next();
-      auto m = v ? gpu::ParseGrouping(v) : std::nullopt;
-      if (!m) return Usage();
-      options.grouping = *m;
-    } else if (a == "--backend") {
-      const char* v = next();
-      auto k = v ? gpu::ParseBackendKind(v) : StatusOr<gpu::BackendKind>(InvalidArgument(""));
-      if (!k.ok()) return Usage();
-      backend_options.kind = k.value();
-    } else if (a == "--repeat") {
-      const char* v = next();
-      if (!v) return Usage();
-      repeat = std::max(1, std::atoi(v));
-    } else if (a == "--no-batching") {
-      options.batching = false;
-    } else if (a == "--json") {
-      json = true;
-    } else if (!a.empty() && a[0] != '-' && path.empty()) {
-      path = a;
-    } else {
-      return Usage();
-    }
+
+  CLI::App app("Times one voxelization job on a warm engine.", "engine_bench");
+  app.add_option("mesh", path, "mesh file (any format voxelize reads)")->required();
+  app.add_option("-r,--resolution", grid_options.resolution, "voxels along the longest side")
+      ->required()
+      ->check(CLI::Range(1u, 65535u));
+  AddNamed(app, "--method", &options.method, gpu::ParseMethod, "grouped | traditional | x | y | z");
+  AddNamed(app, "--mode", &options.mode, gpu::ParseMode, "solid | surface | solid+surface");
+  AddNamed(app, "--vote", &options.vote, gpu::ParseVote, "leak-aware | plain");
+  AddNamed(app, "--grouping", &options.grouping, gpu::ParseGrouping, "adaptive | components");
+  AddNamed(
+      app, "--backend", &backend_options.kind,
+      [](const std::string& text) -> std::optional<gpu::BackendKind> {
+        StatusOr<gpu::BackendKind> kind = gpu::ParseBackendKind(text);
+        return kind.ok() ? std::optional(kind.value()) : std::nullopt;
+      },
+      "gl (default) | cpu | auto");
+  app.add_option("--repeat", repeat, "warm runs after the cold one")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_flag_function("--no-batching", [&](int64_t) { options.batching = false; },
+                        "one pass per group");
+  app.add_flag("--json", json, "one JSON object on stdout");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int help = app.exit(e);  // prints the help, or the error and a hint
+    return e.get_exit_code() == 0 ? help : 2;
   }
-  if (path.empty()) return Usage();
 
   StatusOr<Mesh> mesh = io::LoadMesh(path);
   if (!mesh.ok()) return std::fprintf(stderr, "%s\n", mesh.status().ToString().c_str()), 1;
@@ -110,22 +108,28 @@ int main(int argc, char** argv) {
     }
     for (const auto& [stage, ms] : last.stage_ms) stages[stage].push_back(ms);
   }
+  const double peak_rss_mib = PeakRssMib();
   if (json) {
-    std::printf("{\"mesh\": \"%s\", \"resolution\": %u, \"method\": \"%s\", \"backend\": \"%s\", "
-                "\"vertices\": %zu, \"triangles\": %llu, \"components\": %u, "
-                "\"dims\": [%u, %u, %u], \"groups\": %u, \"passes\": [%u, %u, %u], "
-                "\"solid_voxels\": %llu, \"repeat\": %d, \"cold_ms\": %.3f, \"median_ms\": {",
-                path.c_str(), grid_options.resolution, gpu::MethodName(options.method),
-                last.backend.c_str(), mesh->positions.size(), (unsigned long long)last.triangles_in,
-                unsigned(last.components), grid->dims.x, grid->dims.y, grid->dims.z, last.groups,
-                last.passes[0], last.passes[1], last.passes[2],
-                (unsigned long long)last.solid_voxels, repeat, cold_ms);
-    bool first = true;
-    for (const auto& [stage, values] : stages) {
-      std::printf("%s\"%s\": %.3f", first ? "" : ", ", stage.c_str(), Median(values));
-      first = false;
-    }
-    std::printf("}}\n");
+    nlohmann::ordered_json median;
+    for (const auto& [stage, values] : stages) median[stage] = Thousandths(Median(values));
+    const nlohmann::ordered_json report = {
+        {"mesh", path},
+        {"resolution", grid_options.resolution},
+        {"method", gpu::MethodName(options.method)},
+        {"backend", last.backend},
+        {"vertices", mesh->positions.size()},
+        {"triangles", last.triangles_in},
+        {"components", last.components},
+        {"dims", {grid->dims.x, grid->dims.y, grid->dims.z}},
+        {"groups", last.groups},
+        {"passes", last.passes},
+        {"solid_voxels", last.solid_voxels},
+        {"repeat", repeat},
+        {"cold_ms", Thousandths(cold_ms)},
+        {"median_ms", median},
+        {"peak_rss_mib", Thousandths(peak_rss_mib)},
+    };
+    std::printf("%s\n", DumpJson(report).c_str());
   } else {
     std::printf("%s at %u (%ux%ux%u), %s on %s: %u groups, passes %u/%u/%u, %llu solid\n",
                 path.c_str(), grid_options.resolution, grid->dims.x, grid->dims.y, grid->dims.z,
@@ -133,7 +137,7 @@ int main(int argc, char** argv) {
                 last.passes[1], last.passes[2], (unsigned long long)last.solid_voxels);
     std::printf("  cold %.2f ms; median of %d warm runs:", cold_ms, repeat);
     for (const auto& [stage, values] : stages) std::printf(" %s %.2f", stage.c_str(), Median(values));
-    std::printf(" (ms)\n");
+    std::printf(" (ms); peak RSS %.1f MiB\n", peak_rss_mib);
   }
   return 0;
 }
