@@ -17,11 +17,13 @@ add_library(voxel_cli STATIC
   cli/cli_options.cc
   cli/file_plan.cc
   cli/file_voxelizer.cc
-  cli/flag_values.cc
+  cli/flag_rules.cc
   cli/progress_display.cc
   cli/retry_policy.cc
+  cli/security_flags.cc
 )
-target_link_libraries(voxel_cli PUBLIC voxel_io voxel_client voxel_engine)
+# CLI11::CLI11 PUBLIC: flag_rules.h and security_flags.h, which voxel_load uses too, are CLI11's.
+target_link_libraries(voxel_cli PUBLIC voxel_io voxel_client voxel_engine CLI11::CLI11)
 
 add_executable(voxelize cli/voxelize_main.cc)
 target_link_libraries(voxelize PRIVATE voxel_cli)
@@ -31,6 +33,7 @@ add_library(voxel_load STATIC
   load/invalid_requests.cc
   load/latency_stats.cc
   load/load_generator.cc
+  load/load_options.cc
   load/load_report.cc
 )
 target_link_libraries(voxel_load PUBLIC voxel_cli)

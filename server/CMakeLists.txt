@@ -24,6 +24,9 @@ add_library(voxel_server STATIC
 target_link_libraries(voxel_server PUBLIC
   voxel_engine voxel_proto voxel_rpc voxel_draco_codec gRPC::grpc++ gRPC::grpc++_reflection
   spdlog::spdlog fmt::fmt prometheus-cpp::pull OpenSSL::Crypto)
+# CLI11 (header-only) parses the flags and the config file in server_config.cc only; the header
+# does not expose it.
+target_link_libraries(voxel_server PRIVATE CLI11::CLI11)
 target_compile_definitions(voxel_server PRIVATE VOXEL_VERSION="${PROJECT_VERSION}")
 
 add_executable(voxelizer-server main.cc)

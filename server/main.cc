@@ -1,6 +1,7 @@
-// voxelizer-server: flags and environment -> ServerConfig (here only), logging, the server,
-// then wait for SIGTERM/SIGINT and drain. Exit 0 after a drain, 1 when the server cannot
-// start, 2 on a usage error.
+// voxelizer-server: flags, environment and config file -> ServerConfig (here only), logging, the
+// server, then wait for SIGTERM/SIGINT and drain. Exit 0 after a drain (or --help,
+// --print-config), 1 when the server cannot start, 2 on a usage error (a bad flag, variable or
+// config file).
 #include <pthread.h>
 #include <signal.h>
 
@@ -47,12 +48,16 @@ int main(int argc, char** argv) {
       });
   if (!parsed.ok()) {
     std::fprintf(stderr, "voxelizer-server: %s\n\n%s", parsed.status().message().c_str(),
-                 voxel::server::ServerUsage());
+                 voxel::server::ServerUsage().c_str());
     return kExitUsage;
   }
   const voxel::server::ServerConfig config = parsed.value();
   if (config.help) {
-    std::fputs(voxel::server::ServerUsage(), stdout);
+    std::fputs(voxel::server::ServerUsage().c_str(), stdout);
+    return 0;
+  }
+  if (config.print_config) {
+    std::fputs(voxel::server::FormatServerConfig(config).c_str(), stdout);
     return 0;
   }
   if (voxel::Status s = voxel::server::ConfigureLogging(config.log_level, config.log_format);
@@ -60,6 +65,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "voxelizer-server: %s\n", s.message().c_str());
     return kExitUsage;
   }
+  if (!config.config_file.empty()) spdlog::info("settings from config file {}", config.config_file);
 
   // Blocked before any thread exists, so every thread inherits the mask and the signals are
   // only ever taken by the sigwait below, never delivered into a gRPC or GL thread.

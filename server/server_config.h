@@ -1,6 +1,6 @@
 // Everything the server can be told, in one struct with in-class defaults. main() fills it from
-// flags and the environment (ParseServerConfig); the rest of the server takes it as a value and
-// reads neither flags nor the environment.
+// flags, the environment and an optional config file (ParseServerConfig); the rest of the server
+// takes it as a value and reads none of them.
 #pragma once
 
 #include <chrono>
@@ -53,21 +53,38 @@ struct ServerConfig {
   TlsFiles tls;
   // Bearer tokens every Voxelizer call must present (bearer_tokens.h); empty: no check.
   std::string auth_token_file;
-  bool help = false;      // --help: print usage, exit 0
+
+  // What main() does rather than serve, and where the settings came from.
+  bool help = false;          // --help: print usage, exit 0
+  bool print_config = false;  // --print-config: print FormatServerConfig(*this), exit 0
+  std::string config_file;    // the config file read (--config or VOXELIZER_CONFIG); empty: none
 };
 
-// The usage text for --help and usage errors.
-const char* ServerUsage();
+// The usage text for --help and usage errors: every flag with its meaning and default.
+std::string ServerUsage();
 
 // Looks up an environment variable; nullopt when unset. Injected so that tests need not touch
 // the process environment.
 using EnvLookup = std::function<std::optional<std::string>(const std::string& name)>;
 
-// Defaults, overridden by environment variables (VOXELIZER_<FLAG>, e.g. VOXELIZER_WORKERS for
-// --workers), overridden by flags (`--flag value` or `--flag=value`). Sizes take an optional
-// K, M or G suffix (binary). INVALID_ARGUMENT naming the flag or variable on a bad value, an
-// unknown flag or a missing value.
+// Four layers, each overriding the one before:
+//   1. the defaults above;
+//   2. a config file, named by --config FILE or else by VOXELIZER_CONFIG: TOML-style
+//      `key = value` lines whose keys are the flags without "--" (`queue-capacity = 32`,
+//      `max-upload-bytes = "64M"`; an underscore reads as a dash), `#` comments;
+//   3. the environment, VOXELIZER_<FLAG> (VOXELIZER_WORKERS for --workers), looked up in `env`
+//      (null: none), an empty value included;
+//   4. flags, `--flag value` or `--flag=value`; the last of a repeated flag wins.
+// One rule per setting in every layer: numbers are decimal digits, sizes take an optional K, M
+// or G suffix (binary), and every value of every layer is checked, also one a later layer
+// overrides. INVALID_ARGUMENT naming the flag, the variable, or the file and key, on a bad
+// value, an unknown flag or key, a stray argument, a missing value or an unreadable file.
+// --help anywhere on the command line wins over any error: a config with help set.
 StatusOr<ServerConfig> ParseServerConfig(const std::vector<std::string>& args,
                                          const EnvLookup& env);
+
+// `config`'s settings as a config file that ParseServerConfig reads back to the same settings;
+// unset (empty) ones appear as comments.
+std::string FormatServerConfig(const ServerConfig& config);
 
 }  // namespace voxel::server

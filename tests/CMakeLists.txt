@@ -54,6 +54,7 @@ add_executable(client_tests
   client/cli/file_plan_test.cc
   client/cli/retry_and_progress_test.cc
   client/lib/upload_encoding_test.cc
+  client/load/load_options_test.cc
   client/load/load_report_test.cc
 )
 # voxel_engine directly: the upload tests compare meshes through gpu::PrepareMesh, and the CLI

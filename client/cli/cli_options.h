@@ -34,14 +34,18 @@ struct CliOptions {
   bool help = false;
 };
 
-// The options, or a usage error's message. Checks combinations too (one of -o / --out-dir,
-// exactly one of -r / --voxel-size, -o only with one input, ...).
+// The options, or a usage error's message (naming the flag: "--jobs: needs an integer in
+// 1..256"; an unknown flag is one). Flags act in argv's order: a repeated flag's last value wins,
+// except -o, which adds up; -h / --help stops there and returns options with help set. Checks
+// combinations too (one of -o / --out-dir, exactly one of -r / --voxel-size, -o only with one
+// input, ...). The parsing is CLI11's (cli_options.cc defines the flags).
 struct ParsedCli {
   std::optional<CliOptions> options;
   std::string error;
 };
 ParsedCli ParseCli(int argc, const char* const* argv);
 
-extern const char kCliUsage[];
+// The --help text, made from the same flag definitions (grouped; every flag listed).
+extern const char* const kCliUsage;
 
 }  // namespace voxel::client

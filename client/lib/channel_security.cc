@@ -1,6 +1,6 @@
 #include "client/lib/channel_security.h"
 
-#include <map>
+#include <vector>
 
 #include "client/lib/voxelizer_client.h"
 #include "common/flag_files.h"
@@ -16,42 +16,7 @@ StatusOr<std::string> ReadToken(const std::string& path) {
   return tokens->front();
 }
 
-using Setter = std::string ChannelSecurity::*;
-const std::map<std::string, Setter>& PathFlags() {
-  static const auto* flags = new std::map<std::string, Setter>{
-      {"--tls-ca", &ChannelSecurity::ca_file},
-      {"--tls-cert", &ChannelSecurity::cert_file},
-      {"--tls-key", &ChannelSecurity::key_file},
-      {"--tls-server-name", &ChannelSecurity::server_name},
-      {"--auth-token-file", &ChannelSecurity::token_file},
-  };
-  return *flags;
-}
-
 }  // namespace
-
-bool IsSecuritySwitch(const std::string& flag) { return flag == "--tls"; }
-
-const std::vector<std::string>& SecurityValueFlags() {
-  static const auto* names = [] {
-    auto* v = new std::vector<std::string>;
-    for (const auto& [name, field] : PathFlags()) v->push_back(name);
-    return v;
-  }();
-  return *names;
-}
-
-bool IsSecurityFlag(const std::string& flag) { return PathFlags().count(flag) > 0; }
-
-std::optional<std::string> ApplySecurityFlag(const std::string& flag, const std::string& value,
-                                             ChannelSecurity* security) {
-  const auto found = PathFlags().find(flag);
-  if (found == PathFlags().end()) return "not a security flag";
-  if (value.empty()) return flag == "--tls-server-name" ? "needs a host name" : "needs a file path";
-  security->*(found->second) = value;
-  if (flag.rfind("--tls-", 0) == 0) security->tls = true;
-  return std::nullopt;
-}
 
 std::optional<std::string> CheckSecurity(const ChannelSecurity& s) {
   if (s.cert_file.empty() != s.key_file.empty())

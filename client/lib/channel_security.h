@@ -1,11 +1,11 @@
 // How the command-line tools reach a server: plaintext, TLS or mutual TLS, and the bearer token
-// they present; the flags (shared by voxelize and voxelize-load) and the credentials they load.
+// they present; what their flags say (client/cli/security_flags.h defines those flags) and the
+// credentials they load.
 #pragma once
 
 #include <memory>
 #include <optional>
 #include <string>
-#include <vector>
 
 #include <grpcpp/channel.h>
 #include <grpcpp/security/credentials.h>
@@ -24,23 +24,6 @@ struct ChannelSecurity {
   std::string token_file;    // --auth-token-file: its first token is sent on every call
 };
 
-// The lines of --help for these flags: a literal, so that each tool's usage text can include it.
-#define VOXEL_CHANNEL_SECURITY_USAGE                                                        \
-  "  --tls               use TLS, verifying the server against the system's CAs\n"          \
-  "  --tls-ca FILE       use TLS, verifying the server against the PEM CAs in FILE\n"       \
-  "  --tls-cert FILE     mutual TLS: present this PEM client certificate (with --tls-key)\n" \
-  "  --tls-key FILE      the PEM private key of --tls-cert\n"                                \
-  "  --tls-server-name N verify the server's certificate for name N (default: the target's\n" \
-  "                      host)\n"                                                            \
-  "  --auth-token-file F send the first token in F as \"authorization: Bearer <token>\"\n"
-
-// "--tls" takes no value; the others (SecurityValueFlags) take one.
-bool IsSecuritySwitch(const std::string& flag);
-const std::vector<std::string>& SecurityValueFlags();
-bool IsSecurityFlag(const std::string& flag);
-// Applies one of IsSecurityFlag's flags; the usage error, or nullopt when fine.
-std::optional<std::string> ApplySecurityFlag(const std::string& flag, const std::string& value,
-                                             ChannelSecurity* security);
 // Combinations no single flag can check ("--tls-cert without --tls-key").
 std::optional<std::string> CheckSecurity(const ChannelSecurity& security);
 

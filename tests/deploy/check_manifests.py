@@ -3,18 +3,30 @@
 
 usage: check_manifests.py REPO_ROOT SERVER_BINARY LOAD_BINARY
 
-Renders both overlays and the load-test Job with `kubectl kustomize`, runs yamllint over deploy/,
-and checks: every VOXELIZER_* setting names a real voxelizer-server flag; the listen port is the
-container port, both probes' gRPC port and the Services' target; the grace period exceeds the
-drain timeout; selectors match the pod labels; the GPU overlay asks for a GPU and tolerates GPU
-nodes; the Dockerfile's EXPOSE, ENV and HEALTHCHECK and compose.yaml agree; the Job's flags are
-voxelize-load's and it targets the headless Service.
+Renders the base, both overlays and the load-test Job with `kubectl kustomize`, runs yamllint
+over deploy/, and checks: every VOXELIZER_* setting names a real voxelizer-server flag; the
+container runs with --config FILE, FILE is a key of a rendered ConfigMap mounted at that path, it
+is TOML whose every key is a server flag, and the server accepts it with the pod's environment
+(`voxelizer-server --config FILE --print-config`, which also says what the settings add up to);
+the base and the image never set a file's key in the environment too (it would hide the file's);
+with those settings, the listen port is the container port, both probes' gRPC port and the
+Services' target, and the grace period exceeds the drain timeout; selectors match the pod labels;
+the GPU overlay asks for a GPU and tolerates GPU nodes; the Dockerfile's EXPOSE, ENV and
+HEALTHCHECK and compose.yaml agree; the Job's flags are voxelize-load's and it targets the
+headless Service.
 """
+import os
+import posixpath
 import re
 import subprocess
 import sys
+import tempfile
+import tomllib
 
 import yaml
+
+# voxelizer-server flags that are not settings: neither a config file key nor VOXELIZER_*.
+ACTIONS = {"help", "print-config"}
 
 failures = []
 
@@ -44,39 +56,128 @@ def port_of(listen):
     return int(listen.rsplit(":", 1)[1])
 
 
+def env_name(key):
+    return "VOXELIZER_" + key.upper().replace("-", "_")
+
+
+def file_key(key):
+    return key.replace("_", "-")
+
+
+def config_arg(args):
+    """The FILE of --config FILE or --config=FILE in a container's args, or None."""
+    for i, a in enumerate(args):
+        if a == "--config" and i + 1 < len(args):
+            return args[i + 1]
+        if a.startswith("--config="):
+            return a[len("--config="):]
+    return None
+
+
+def mounted_file(pod, container, path, config_maps):
+    """(ConfigMap name, text) of the ConfigMap key mounted at `path`, or (None, None)."""
+    volumes = {v["name"]: v for v in pod.get("volumes", [])}
+    for mount in container.get("volumeMounts", []):
+        volume = volumes.get(mount["name"], {})
+        name = volume.get("configMap", {}).get("name")
+        if name not in config_maps:
+            continue
+        data = config_maps[name].get("data", {})
+        # The file's path inside the volume: its items' paths, else the keys themselves.
+        paths = {item["path"]: item["key"] for item in volume["configMap"].get("items", [])} or {k: k for k in data}
+        if "subPath" in mount:
+            inside = mount["subPath"] if mount["mountPath"] == path else None
+        elif path.startswith(mount["mountPath"].rstrip("/") + "/"):
+            inside = posixpath.relpath(path, mount["mountPath"])
+        else:
+            inside = None
+        if inside in paths and paths[inside] in data:
+            return name, data[paths[inside]]
+    return None, None
+
+
+def print_config(server, env, config_text):
+    """What voxelizer-server makes of `env` and the config file: its --print-config, parsed."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "server.toml")
+        with open(path, "w") as f:
+            f.write(config_text)
+        out = subprocess.run([server, "--config", path, "--print-config"], capture_output=True, text=True,
+                             env={"PATH": os.environ.get("PATH", "/usr/bin:/bin"), **env})
+    if out.returncode != 0:
+        return out.returncode, out.stderr.strip().splitlines()[0] if out.stderr.strip() else "", None
+    return 0, "", tomllib.loads(out.stdout)
+
+
 def main():
     root, server, load = sys.argv[1:4]
     server_flags, load_flags = flags_of(server), flags_of(load)
     check({"listen", "workers", "drain-timeout-ms", "backend"} <= server_flags,
           "voxelizer-server --help lists its flags (%d found)" % len(server_flags))
 
+    settings = server_flags - ACTIONS - {"config"}
     lint = subprocess.run(["yamllint", "-c", root + "/deploy/.yamllint", root + "/deploy"],
                           capture_output=True, text=True)
     check(lint.returncode == 0, "yamllint passes on deploy/ " + lint.stdout.strip()[:300])
 
-    for overlay in ("cpu", "nvidia-gpu"):
-        docs = render("%s/deploy/k8s/overlays/%s" % (root, overlay))
+    dockerfile = open(root + "/Dockerfile").read()
+    image_env = dict(re.findall(r"\b(VOXELIZER_[A-Z0-9_]+)=(\S+)", dockerfile))
+
+    for overlay in ("base", "overlays/cpu", "overlays/nvidia-gpu"):
+        docs = render("%s/deploy/k8s/%s" % (root, overlay))
+        overlay = overlay.split("/")[-1]
         by_kind = {}
         for d in docs:
             by_kind.setdefault(d["kind"], []).append(d)
-        config = by_kind["ConfigMap"][0]["data"]
+        config_maps = {c["metadata"]["name"]: c for c in by_kind["ConfigMap"]}
+        config = config_maps["voxelizer-config"]["data"]
         for key in config:
-            check(key.startswith("VOXELIZER_") and env_flag(key) in server_flags,
+            check(key.startswith("VOXELIZER_") and env_flag(key) in server_flags - ACTIONS,
                   "%s: ConfigMap key %s is a server flag" % (overlay, key))
-        port = port_of(config["VOXELIZER_LISTEN"])
         deployment = by_kind["Deployment"][0]
         pod = deployment["spec"]["template"]["spec"]
         container = pod["containers"][0]
+
+        # The config file: named by --config, mounted from a ConfigMap, read by the server.
+        path = config_arg(container.get("args", []))
+        check(path is not None, "%s: the container runs voxelizer-server --config FILE" % overlay)
+        source, text = mounted_file(pod, container, path or "", config_maps)
+        check(text is not None, "%s: --config %s is a key of a ConfigMap mounted there" % (overlay, path))
+        text = text or ""
+        try:
+            keys = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            check(False, "%s: the config file in %s is TOML: %s" % (overlay, source, e))
+            keys = {}
+        for key in keys:
+            hidden_by = [where for where, env in (("the image's ENV", image_env), ("ConfigMap voxelizer-config", config))
+                         if env_name(file_key(key)) in env and (overlay == "base" or env is image_env)]
+            check(file_key(key) in settings and not hidden_by,
+                  "%s: config file key %s is a server flag, not hidden by the environment%s" % (
+                      overlay, key, " (hidden by %s)" % " and ".join(hidden_by) if hidden_by else ""))
+        env = dict(image_env, **config)  # envFrom over the image's ENV, as in the pod
+        rc, error, effective = print_config(server, env, text)
+        check(rc == 0, "%s: voxelizer-server --config FILE --print-config accepts the file and the environment%s"
+              % (overlay, "" if rc == 0 else " (exit %d: %s)" % (rc, error)))
+        if effective is None:
+            continue
+        rc, error, _ = print_config(server, env, text + "\nnot-a-server-flag = 1\n")
+        check(rc == 2 and "not-a-server-flag" in error,
+              "%s: ... and refuses the file with an unknown key, naming it (exit %d: %s)" % (overlay, rc, error))
+        if overlay == "base":
+            continue  # the overlays are what is deployed; the rest is checked on them
+
+        port = port_of(effective["listen"])
         names = {p["name"]: p["containerPort"] for p in container["ports"]}
         check(names.get("grpc") == port, "%s: containerPort grpc == listen port %d" % (overlay, port))
         for probe in ("readinessProbe", "livenessProbe"):
             check(container[probe]["grpc"]["port"] == port, "%s: %s uses gRPC health on %d" % (overlay, probe, port))
-        metrics_port = port_of(config["VOXELIZER_METRICS_LISTEN"])
+        metrics_port = port_of(effective["metrics-listen"])
         annotations = deployment["spec"]["template"]["metadata"].get("annotations", {})
         check(names.get("metrics") == metrics_port and annotations.get("prometheus.io/scrape") == "true"
               and annotations.get("prometheus.io/port") == str(metrics_port),
               "%s: the metrics port %d is declared and annotated for scraping" % (overlay, metrics_port))
-        drain_s = int(config["VOXELIZER_DRAIN_TIMEOUT_MS"]) / 1000.0
+        drain_s = int(effective["drain-timeout-ms"]) / 1000.0
         check(pod["terminationGracePeriodSeconds"] > drain_s,
               "%s: terminationGracePeriodSeconds %s > drain timeout %.0f s" % (
                   overlay, pod["terminationGracePeriodSeconds"], drain_s))
@@ -101,7 +202,7 @@ def main():
             check(gpu == 1 and tolerates, "nvidia-gpu: asks for one GPU and tolerates GPU nodes")
         else:
             check(gpu is None, "cpu: asks for no GPU")
-            check(config.get("VOXELIZER_BACKEND") == "cpu", "cpu: the CPU backend")
+            check(effective.get("backend") == "cpu", "cpu: the CPU backend")
 
     job = render(root + "/deploy/k8s/load-test")[0]
     args = job["spec"]["template"]["spec"]["containers"][0]["args"]
@@ -110,7 +211,6 @@ def main():
             check(a[2:].split("=")[0] in load_flags, "load-test Job: %s is a voxelize-load flag" % a.split("=")[0])
     check("--target=dns:///voxelizer-headless:%d" % port in args, "load-test Job targets the headless Service")
 
-    dockerfile = open(root + "/Dockerfile").read()
     expose = int(re.search(r"^EXPOSE (\d+)", dockerfile, re.M).group(1))
     listen = port_of(re.search(r"VOXELIZER_LISTEN=(\S+)", dockerfile).group(1))
     check(expose == listen == port, "Dockerfile: EXPOSE and VOXELIZER_LISTEN use %d" % port)

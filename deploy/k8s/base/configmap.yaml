@@ -1,7 +1,10 @@
 ---
-# voxelizer-server's flags, as the VOXELIZER_<FLAG> environment variables it reads
-# (voxelizer-server --help lists them all). tests/deploy/check_manifests.py checks that every key
-# names a real flag and that the ports and drain timeout agree with the Deployment.
+# voxelizer-server's settings that each pod reads from the environment, as VOXELIZER_<FLAG>
+# (voxelizer-server --help lists them all): the ports, which the Deployment's ports and probes
+# repeat, and what the overlays set per kind of node (backend, workers, CPU threads, EGL device).
+# The rest is in the config file server.toml; a variable here overrides the file's key.
+# tests/deploy/check_manifests.py checks that every key names a real flag and that the ports and
+# the drain timeout the server ends up with agree with the Deployment.
 apiVersion: v1
 kind: ConfigMap
 metadata:
@@ -10,9 +13,3 @@ data:
   VOXELIZER_LISTEN: "0.0.0.0:50051"
   VOXELIZER_METRICS_LISTEN: "0.0.0.0:9090"
   VOXELIZER_WORKERS: "2"
-  VOXELIZER_QUEUE_CAPACITY: "16"
-  VOXELIZER_MEMORY_BUDGET_BYTES: "6G"
-  VOXELIZER_MAX_UPLOAD_BYTES: "256M"
-  VOXELIZER_DRAIN_TIMEOUT_MS: "30000"
-  VOXELIZER_LOG_FORMAT: "json"
-  VOXELIZER_LOG_LEVEL: "info"

@@ -18,10 +18,10 @@ spec:
         prometheus.io/port: "9090"
         prometheus.io/path: /metrics
     spec:
-      # Above the server's drain timeout (VOXELIZER_DRAIN_TIMEOUT_MS, 30 s): SIGTERM stops new
-      # calls (health NOT_SERVING, so the readiness probe takes the pod out of the Services) and
-      # gives in-flight jobs that long before they are cancelled; the kubelet must not SIGKILL
-      # sooner.
+      # Above the server's drain timeout (drain-timeout-ms in server.toml, 30 s): SIGTERM stops
+      # new calls (health NOT_SERVING, so the readiness probe takes the pod out of the Services)
+      # and gives in-flight jobs that long before they are cancelled; the kubelet must not
+      # SIGKILL sooner.
       terminationGracePeriodSeconds: 45
       securityContext:
         runAsNonRoot: true
@@ -30,9 +30,16 @@ spec:
       containers:
         - name: voxelizer
           image: voxelizer
+          # Settings: server.toml (from ConfigMap voxelizer-server-config, mounted below), then
+          # the environment from ConfigMap voxelizer-config over it.
+          args: ["--config", "/etc/voxelizer/config/server.toml"]
           envFrom:
             - configMapRef:
                 name: voxelizer-config
+          volumeMounts:
+            - name: server-config
+              mountPath: /etc/voxelizer/config
+              readOnly: true
           ports:
             - name: grpc
               containerPort: 50051
@@ -66,3 +73,7 @@ spec:
             readOnlyRootFilesystem: true
             capabilities:
               drop: ["ALL"]
+      volumes:
+        - name: server-config
+          configMap:
+            name: voxelizer-server-config

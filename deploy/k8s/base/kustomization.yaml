@@ -15,6 +15,12 @@ resources:
   - service-headless.yaml
   - pdb.yaml
   - hpa.yaml
+# The server's config file, mounted by deployment.yaml. A generated ConfigMap's name ends in a
+# hash of the file, so a changed file rolls the pods (the server reads it only at start).
+configMapGenerator:
+  - name: voxelizer-server-config
+    files:
+      - server.toml
 images:
   - name: voxelizer
     newName: voxelizer
