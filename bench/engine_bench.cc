@@ -79,6 +79,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag_function("--no-batching", [&](int64_t) { options.batching = false; },
                         "one pass per group");
+  app.add_flag_function("--pass-by-pass", [&](int64_t) { backend_options.cpu_sweep = false; },
+                        "CPU backend: whole volumes per pass, as the GL backend (for comparison)");
   app.add_flag("--json", json, "one JSON object on stdout");
   try {
     app.parse(argc, argv);

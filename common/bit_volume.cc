@@ -20,10 +20,32 @@ void BitVolume::OrWith(const BitVolume& other) {
   for (size_t i = 0; i < words_.size(); ++i) words_[i] |= other.words_[i];
 }
 
+namespace {
+
+uint64_t CountPortable(const uint64_t* words, size_t n) {
+  uint64_t count = 0;
+  for (size_t i = 0; i < n; ++i) count += std::popcount(words[i]);
+  return count;
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+// The baseline x86-64 target has no POPCNT instruction, so std::popcount is a library call
+// there; every x86-64 CPU of the last 15 years has it, checked at run time.
+__attribute__((target("popcnt"))) uint64_t CountWithPopcnt(const uint64_t* words, size_t n) {
+  uint64_t count = 0;
+  for (size_t i = 0; i < n; ++i) count += uint64_t(__builtin_popcountll(words[i]));
+  return count;
+}
+#endif
+
+}  // namespace
+
 uint64_t BitVolume::Count() const {
-  uint64_t n = 0;
-  for (uint64_t w : words_) n += std::popcount(w);
-  return n;
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  static const bool has_popcnt = __builtin_cpu_supports("popcnt");
+  if (has_popcnt) return CountWithPopcnt(words_.data(), words_.size());
+#endif
+  return CountPortable(words_.data(), words_.size());
 }
 
 bool BitVolume::operator==(const BitVolume& other) const {

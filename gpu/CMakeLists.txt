@@ -14,6 +14,7 @@ add_library(voxel_engine STATIC
   voxelizer.cc
   cpu/cpu_slice_backend.cc
   cpu/cpu_surface.cc
+  cpu/crossing_sweep.cc
   cpu/triangle_box.cc
   gl/egl_context.cc
   gl/egl_display.cc

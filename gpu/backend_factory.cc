@@ -36,7 +36,9 @@ StatusOr<std::unique_ptr<SliceBackend>> CreateBackend(const BackendOptions& opti
     if (gl.ok()) return std::unique_ptr<SliceBackend>(std::move(gl).value());
     if (options.kind == BackendKind::kGl) return gl.status();
   }
-  return std::unique_ptr<SliceBackend>(std::make_unique<CpuSliceBackend>(options.cpu_threads));
+  auto cpu = std::make_unique<CpuSliceBackend>(options.cpu_threads);
+  cpu->set_sweep(options.cpu_sweep);
+  return std::unique_ptr<SliceBackend>(std::move(cpu));
 }
 
 StatusOr<BackendKind> ParseBackendKind(const std::string& text) {

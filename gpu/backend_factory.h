@@ -17,6 +17,9 @@ struct BackendOptions {
   // "software", "hardware", or a device index as listed by eglQueryDevicesEXT.
   std::string egl_device = "auto";
   unsigned cpu_threads = 0;  // CPU backend threads; 0 = hardware concurrency
+  // false: the CPU backend is driven pass by pass with whole volumes, as the GL backend is,
+  // instead of its crossing sweep (for comparison; same voxels).
+  bool cpu_sweep = true;
 };
 
 // kAuto: GL on a hardware EGL device (or on the device egl_device names), else the CPU

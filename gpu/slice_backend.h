@@ -11,7 +11,9 @@
 //  - Open passes also report the parity of all crossings of each column (odd = leak).
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <map>
 #include <string>
 
 #include "common/bit_volume.h"
@@ -57,6 +59,18 @@ class SliceBackend {
   // made to *draws.
   virtual Status RenderPass(int axis, uint32_t pass, const PassOutput& out, uint32_t* draws,
                             const CancelToken& cancel) = 0;
+  // Optional, for backends that make the whole solid at once (the CPU backend's crossing
+  // sweep): the solid of the job's passes along `axes`, voted leak-aware (`leak_aware`, with
+  // all three axes) or plainly, written once into *solid, with the same voxels as RenderPass
+  // per pass plus gpu/vote.h. Only called when RendersWholeSolid(). Adds per-stage times to
+  // *stage_ms and the passes drawn per axis to draws.
+  virtual bool RendersWholeSolid() const { return false; }
+  virtual Status RenderSolid(const std::array<bool, 3>& axes, bool leak_aware, BitVolume* solid,
+                             std::array<uint32_t, 3>* draws, std::map<std::string, double>* stage_ms,
+                             const CancelToken& cancel) {
+    (void)axes, (void)leak_aware, (void)solid, (void)draws, (void)stage_ms, (void)cancel;
+    return Internal("RenderSolid is not implemented by this backend");
+  }
   // ORs every voxel whose box a triangle touches (exact triangle/box overlap) into *surface.
   virtual Status RenderSurface(BitVolume* surface, const CancelToken& cancel) = 0;
   // Time of the last calls split into drawing and reading back (GL); CPU reports all as draw.

@@ -78,45 +78,52 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
     // The plain vote and single axes take every group's parity as it is; the leak-aware vote
     // needs open groups drawn as exits and entries separately to see leaks and their sign.
     const bool leak_aware = axes.size() == 3 && options.vote == Vote::kLeakAware;
-    std::array<AxisVotes, 3>& votes = workspace_->votes;
-    BitVolume& exits = workspace_->exits;
-    BitVolume& entries = workspace_->entries;
-    const Clock::time_point draw_start = Clock::now();
-    for (int axis : axes) {
-      votes[axis].Reset(grid.dims);
-      bool solid_is_zero = true;  // until the first pass lands in it
-      for (uint32_t p = 0; p < plan.passes.size(); ++p) {
-        if (!leak_aware || !plan.passes[p].open) {
-          PassOutput out;
-          out.parity = &votes[axis].solid;
-          out.outputs_zero = solid_is_zero;
-          solid_is_zero = false;
-          RETURN_IF_ERROR(backend_->RenderPass(axis, p, out, &stats.passes[axis], cancel));
-          continue;
-        }
-        if (exits.dims() != grid.dims) exits = entries = BitVolume(grid.dims);
-        exits.Clear();
-        entries.Clear();
-        BitVolume odd_exits = MakeColumnMask(axis, grid), odd_entries = MakeColumnMask(axis, grid);
-        const PassOutput out{&exits, &odd_exits, &entries, &odd_entries, /*outputs_zero=*/true};
-        RETURN_IF_ERROR(backend_->RenderPass(axis, p, out, &stats.passes[axis], cancel));
-        AccumulateOpenPass(axis, exits, entries, odd_exits, odd_entries, &votes[axis]);
-        solid_is_zero = false;
-      }
-    }
-    const double readback_ms = backend_->TakeReadbackMs();
-    stats.stage_ms["draw"] = MsSince(draw_start) - readback_ms;
-    stats.stage_ms["readback"] = readback_ms;
-
-    const Clock::time_point vote_start = Clock::now();
-    if (axes.size() == 1) {
-      result.volume = votes[axes[0]].solid;
-    } else if (!leak_aware) {
-      VotePlain(votes, &result.volume);
+    if (backend_->RendersWholeSolid()) {
+      std::array<bool, 3> drawn{false, false, false};
+      for (int axis : axes) drawn[axis] = true;
+      RETURN_IF_ERROR(backend_->RenderSolid(drawn, leak_aware, &result.volume, &stats.passes,
+                                            &stats.stage_ms, cancel));
     } else {
-      VoteLeakAware(votes, &result.volume);
+      std::array<AxisVotes, 3>& votes = workspace_->votes;
+      BitVolume& exits = workspace_->exits;
+      BitVolume& entries = workspace_->entries;
+      const Clock::time_point draw_start = Clock::now();
+      for (int axis : axes) {
+        votes[axis].Reset(grid.dims);
+        bool solid_is_zero = true;  // until the first pass lands in it
+        for (uint32_t p = 0; p < plan.passes.size(); ++p) {
+          if (!leak_aware || !plan.passes[p].open) {
+            PassOutput out;
+            out.parity = &votes[axis].solid;
+            out.outputs_zero = solid_is_zero;
+            solid_is_zero = false;
+            RETURN_IF_ERROR(backend_->RenderPass(axis, p, out, &stats.passes[axis], cancel));
+            continue;
+          }
+          if (exits.dims() != grid.dims) exits = entries = BitVolume(grid.dims);
+          exits.Clear();
+          entries.Clear();
+          BitVolume odd_exits = MakeColumnMask(axis, grid), odd_entries = MakeColumnMask(axis, grid);
+          const PassOutput out{&exits, &odd_exits, &entries, &odd_entries, /*outputs_zero=*/true};
+          RETURN_IF_ERROR(backend_->RenderPass(axis, p, out, &stats.passes[axis], cancel));
+          AccumulateOpenPass(axis, exits, entries, odd_exits, odd_entries, &votes[axis]);
+          solid_is_zero = false;
+        }
+      }
+      const double readback_ms = backend_->TakeReadbackMs();
+      stats.stage_ms["draw"] = MsSince(draw_start) - readback_ms;
+      stats.stage_ms["readback"] = readback_ms;
+
+      const Clock::time_point vote_start = Clock::now();
+      if (axes.size() == 1) {
+        result.volume = votes[axes[0]].solid;
+      } else if (!leak_aware) {
+        VotePlain(votes, &result.volume);
+      } else {
+        VoteLeakAware(votes, &result.volume);
+      }
+      stats.stage_ms["vote"] = MsSince(vote_start);
     }
-    stats.stage_ms["vote"] = MsSince(vote_start);
   }
 
   if (options.mode != Mode::kSolid) {

@@ -77,9 +77,12 @@ gtest_discover_tests(gl_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS tsan)
 
 add_executable(engine_tests
   gpu/context_pool_test.cc
+  gpu/cpu/crossing_sweep_test.cc
   gpu/voxelizer_test.cc
 )
-target_link_libraries(engine_tests PRIVATE voxel_engine voxel_test_shapes GTest::gtest_main)
+target_link_libraries(engine_tests PRIVATE voxel_engine voxel_io voxel_test_shapes GTest::gtest_main)
+target_compile_definitions(engine_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
+                           VOXEL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tsan)
 
 # The client library against an in-process fake server (the real one is tested in server/).

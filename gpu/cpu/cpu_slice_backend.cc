@@ -179,6 +179,33 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutp
   return Status::Ok();
 }
 
+Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, bool leak_aware,
+                                    BitVolume* solid, std::array<uint32_t, 3>* draws,
+                                    std::map<std::string, double>* stage_ms,
+                                    const CancelToken& cancel) {
+  SweepInput input;
+  input.mesh = mesh_;
+  input.plan = plan_;
+  input.positions = &positions_;
+  input.subpixel_bits = precision_ == CpuPrecision::kExact ? kExactSubpixelBits : kGlSubpixelBits;
+  input.grid = grid_;
+  input.threads = threads_;
+  input.tie_sink = tie_sink_;
+  SweepSpec spec;
+  spec.axes = axes;
+  spec.leak_aware = leak_aware;
+  SweepTimes times;
+  RETURN_IF_ERROR(SweepSolid(input, spec, cancel, sweep_workspace_.get(), solid, &times));
+  for (int axis = 0; axis < 3; ++axis)
+    if (axes[axis]) (*draws)[axis] += uint32_t(plan_->passes.size());
+  // The stages keep the pass-by-pass names: drawing is collecting the crossings, and resolving
+  // the columns is where the vote happens.
+  (*stage_ms)["draw"] = times.crossings_ms;
+  (*stage_ms)["readback"] = 0.0;
+  (*stage_ms)["vote"] = times.sweep_ms;
+  return Status::Ok();
+}
+
 Status CpuSliceBackend::RenderSurface(BitVolume* surface, const CancelToken& cancel) {
   RETURN_IF_ERROR(cancel.Check());
   SurfaceVoxelsCpu(positions_, mesh_->triangles, threads_, surface, tie_sink_);

@@ -6,6 +6,7 @@
 #include <memory>
 #include <vector>
 
+#include "gpu/cpu/crossing_sweep.h"
 #include "gpu/slice_backend.h"
 
 namespace voxel::gpu {
@@ -32,6 +33,13 @@ class CpuSliceBackend final : public SliceBackend {
   Status RenderPass(int axis, uint32_t pass, const PassOutput& out, uint32_t* draws,
                     const CancelToken& cancel) override;
   Status RenderSurface(BitVolume* surface, const CancelToken& cancel) override;
+  // The crossing sweep (crossing_sweep.h), unless turned off to drive RenderPass per pass.
+  bool RendersWholeSolid() const override { return sweep_; }
+  Status RenderSolid(const std::array<bool, 3>& axes, bool leak_aware, BitVolume* solid,
+                     std::array<uint32_t, 3>* draws, std::map<std::string, double>* stage_ms,
+                     const CancelToken& cancel) override;
+  // false: the engine drives RenderPass pass by pass (the GL backend's path), for comparison.
+  void set_sweep(bool sweep) { sweep_ = sweep; }
 
   // When set, voxels whose value hinges on a near-tie are ORed into *ties per axis render (a
   // depth near-tie marks its voxel, a coverage tie its whole column). For tests.
@@ -46,6 +54,8 @@ class CpuSliceBackend final : public SliceBackend {
   std::vector<glm::dvec3> positions_;  // grid units (float-rounded in kGlCompatible)
   BitVolume diff_, diff_entries_;     // per-pass toggles before the prefix XOR
   BitVolume* tie_sink_ = nullptr;
+  bool sweep_ = true;
+  std::unique_ptr<SweepWorkspace> sweep_workspace_ = std::make_unique<SweepWorkspace>();
 };
 
 }  // namespace voxel::gpu

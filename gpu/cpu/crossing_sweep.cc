@@ -1,0 +1,524 @@
+#include "gpu/cpu/crossing_sweep.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+
+#include "gpu/cpu/column_raster.h"
+#include "gpu/grid_space.h"
+#include "gpu/parallel_for.h"
+#include "gpu/voxelizer.h"
+
+namespace voxel::gpu {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+// Signals of one axis's vote input, as bits of a toggle mask.
+constexpr uint8_t kSolid = 1, kFull = 2, kHalf = 4;
+
+// One covered column crossing of one group: the first voxel it toggles, already clipped to the
+// group's range along the axis (k0 == range end: it toggles nothing but still counts in an open
+// pass's crossing totals).
+struct Crossing {
+  uint32_t k0;
+  uint32_t group_front;  // group << 1 | front-facing
+};
+
+// Column keys put each x slab's columns together for Y and Z: X (u=y, v=z): y + ny z;
+// Y (u=z, v=x): z + nz x; Z (u=x, v=y): y + ny x.
+uint32_t ColumnKey(int axis, uint32_t i, uint32_t j, uint32_t nu, uint32_t nv) {
+  return axis == 2 ? j + nv * i : i + nu * j;
+}
+
+struct KeyedCrossing {
+  uint32_t key;
+  Crossing crossing;
+};
+
+struct AxisCrossings {
+  std::vector<uint32_t> offsets;  // per column key: its crossings are [offsets[c], offsets[c + 1])
+  std::vector<Crossing> crossings;
+  std::vector<std::vector<KeyedCrossing>> parts;  // per thread, before sorting by column
+};
+
+struct JobTables {
+  std::vector<uint32_t> group_of_triangle;
+  std::vector<uint32_t> pass_of_group;
+};
+
+// Near-ties, marked as RenderPass marks them: a coverage tie its whole column, a depth tie its
+// voxel. Tests only.
+void MarkTies(int axis, const ColumnHit& hit, bool covered, uint32_t n, BitVolume* ties) {
+  const auto frame = AxisFrame(axis);
+  auto mark = [&](uint32_t k) {
+    glm::uvec3 c;
+    c[frame[0]] = hit.i;
+    c[frame[1]] = hit.j;
+    c[frame[2]] = k;
+    const uint64_t bit = (uint64_t(c.x) * ties->dims().z + c.z) * ties->row_words() * 64 + c.y;
+    std::atomic_ref<uint64_t>(ties->data()[bit >> 6])
+        .fetch_or(uint64_t(1) << (bit & 63), std::memory_order_relaxed);
+  };
+  if (hit.on_edge)
+    for (uint32_t k = 0; k < n; ++k) mark(k);
+  if (!covered) return;
+  const double nearest = std::floor(hit.depth) + 0.5;
+  const double k = nearest - 0.5;
+  if (std::abs(hit.depth - nearest) <= hit.depth_tolerance && k >= 0 && k < n) mark(uint32_t(k));
+}
+
+
+// Rasterizes every group's triangles along `axis` and sorts the crossings by column.
+void CollectCrossings(const SweepInput& in, const JobTables& tables, int axis, bool split_open,
+                      AxisCrossings* out) {
+  const PreparedMesh& mesh = *in.mesh;
+  const PassPlan& plan = *in.plan;
+  const auto frame = AxisFrame(axis);
+  const glm::uvec3 dims = in.grid.dims;
+  const uint32_t nu = dims[frame[0]], nv = dims[frame[1]], n = dims[frame[2]];
+  const size_t columns = size_t(nu) * nv;
+  const std::vector<glm::dvec3>& positions = *in.positions;
+  BitVolume* ties = in.tie_sink;
+
+  std::vector<std::vector<KeyedCrossing>>& parts = out->parts;
+  parts.resize(std::max(1u, in.threads));
+  for (auto& part : parts) part.clear();
+  ParallelForChunks(mesh.triangles.size(), in.threads, 1024, [&](size_t chunk, size_t b, size_t e) {
+    std::vector<KeyedCrossing>& part = parts[chunk];
+    for (size_t t = b; t < e; ++t) {
+      const uint32_t g = tables.group_of_triangle[t];
+      const Pass& pass = plan.passes[tables.pass_of_group[g]];
+      const VoxelBox& box = plan.boxes[g];
+      const uint32_t lo = pass.open ? 0 : box.lo[frame[2]];
+      const uint32_t hi = pass.open ? n : box.hi[frame[2]];
+      const bool keep_all = pass.open && split_open;  // totals count every crossing
+      const glm::uvec3 tri = mesh.triangles[t];
+      const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
+      RasterizeColumns(axis, p, in.subpixel_bits, nu, nv, [&](const ColumnHit& hit, bool covered) {
+        if (ties != nullptr) MarkTies(axis, hit, covered, n, ties);
+        if (!covered) return;
+        // Voxel k toggles when its center k + 0.5 lies at or beyond the crossing (as RenderPass).
+        const double first = std::ceil(hit.depth - 0.5);
+        const uint32_t k0 = first <= lo ? lo : (first >= hi ? hi : uint32_t(first));
+        if (k0 >= hi && !keep_all) return;
+        part.push_back({ColumnKey(axis, hit.i, hit.j, nu, nv),
+                        Crossing{k0, g << 1 | uint32_t(hit.front)}});
+      });
+    }
+  });
+  out->offsets.assign(columns + 1, 0);
+  size_t total = 0;
+  for (const auto& part : parts) {
+    total += part.size();
+    for (const KeyedCrossing& k : part) ++out->offsets[k.key + 1];
+  }
+  for (size_t c = 0; c < columns; ++c) out->offsets[c + 1] += out->offsets[c];
+  out->crossings.resize(total);
+  std::vector<uint32_t> next(out->offsets.begin(), out->offsets.end() - 1);
+  for (const auto& part : parts)
+    for (const KeyedCrossing& k : part) out->crossings[next[k.key]++] = k.crossing;
+}
+
+// Resolves one column's crossings into toggle positions of its axis's signals: solid = OR of
+// the passes' parities (an open pass split by sign contributes its parity only where its
+// crossing total is even); where an open pass's total is odd the column leaks and the pass
+// contributes its winding estimate (gpu/vote.h, AccumulateOpenPass) to full / half.
+class ColumnResolver {
+ public:
+  ColumnResolver(const PassPlan& plan, const JobTables& tables, int axis, uint32_t n, bool split_open)
+      : plan_(plan), tables_(tables), axis_(axis), n_(n), split_open_(split_open) {}
+
+  // Calls toggle(k, mask) for each position k < n where signals change (mask: kSolid, kFull,
+  // kHalf bits), and returns whether the column leaks.
+  template <typename Toggle>
+  bool Resolve(const Crossing* begin, const Crossing* end, Toggle&& toggle) {
+    if (begin == end) return false;
+    slots_.clear();
+    events_.clear();
+    for (const Crossing* c = begin; c != end; ++c) {
+      const uint32_t g = c->group_front >> 1;
+      const bool front = c->group_front & 1;
+      const uint32_t pass = tables_.pass_of_group[g];
+      const bool open = plan_.passes[pass].open;
+      const uint8_t slot = SlotOf(pass, open && split_open_);
+      if (slots_[slot].split) {
+        (front ? slots_[slot].total_exits : slots_[slot].total_entries) ^= 1;
+        if (c->k0 < n_) events_.push_back({c->k0, slot, uint8_t(front ? 1 : 2)});
+        continue;
+      }
+      const uint32_t hi = open ? n_ : plan_.boxes[g].hi[AxisFrame(axis_)[2]];
+      events_.push_back({c->k0, slot, 0});
+      if (hi < n_) events_.push_back({hi, slot, 0});
+    }
+    bool leaks = false;
+    for (const Slot& s : slots_) leaks |= s.split && (s.total_exits ^ s.total_entries);
+    // One pass whose parity is the solid (not split, or split but not leaking here): the
+    // signal toggles are the crossings' own, in any order.
+    if (slots_.size() == 1 && !leaks) {
+      for (const Event& e : events_) toggle(e.k, kSolid);
+      return false;
+    }
+    std::sort(events_.begin(), events_.end(), [](const Event& a, const Event& b) { return a.k < b.k; });
+    uint8_t previous = 0;
+    size_t e = 0;
+    uint32_t k = 0;
+    while (true) {
+      while (e < events_.size() && events_[e].k == k) Apply(events_[e++]);
+      const uint8_t now = Signals();
+      if (now != previous) toggle(k, uint8_t(now ^ previous));
+      previous = now;
+      if (e == events_.size()) break;
+      k = events_[e].k;
+    }
+    return leaks;
+  }
+
+ private:
+  struct Slot {
+    uint32_t pass;
+    bool split;
+    uint8_t parity = 0, exits = 0, entries = 0, total_exits = 0, total_entries = 0;
+  };
+  struct Event {
+    uint32_t k;
+    uint8_t slot;
+    uint8_t kind;  // 0 parity, 1 exit, 2 entry
+  };
+
+  uint8_t SlotOf(uint32_t pass, bool split) {
+    for (size_t s = 0; s < slots_.size(); ++s)
+      if (slots_[s].pass == pass) return uint8_t(s);
+    slots_.push_back(Slot{pass, split});
+    return uint8_t(slots_.size() - 1);
+  }
+
+  void Apply(const Event& e) {
+    Slot& s = slots_[e.slot];
+    if (e.kind == 0) s.parity ^= 1;
+    else if (e.kind == 1) s.exits ^= 1;
+    else s.entries ^= 1;
+  }
+
+  uint8_t Signals() const {
+    uint8_t out = 0;
+    for (const Slot& s : slots_) {
+      if (!s.split) {
+        if (s.parity) out |= kSolid;
+        continue;
+      }
+      if (!(s.total_exits ^ s.total_entries)) {
+        if (s.exits ^ s.entries) out |= kSolid;
+        continue;
+      }
+      // Parities taken as counts: before = entries - exits, after = exits - entries.
+      const int before = int(s.entries) - int(s.exits);
+      const int after = int(s.total_exits ^ s.exits) - int(s.total_entries ^ s.entries);
+      if (before == 1 && after == 1) out |= kFull;
+      if ((before == 1 && after == 0) || (before == 0 && after == 1)) out |= kHalf;
+    }
+    return out;
+  }
+
+  const PassPlan& plan_;
+  const JobTables& tables_;
+  const int axis_;
+  const uint32_t n_;
+  const bool split_open_;
+  std::vector<Slot> slots_;
+  std::vector<Event> events_;
+
+};
+
+uint64_t Majority(uint64_t a, uint64_t b, uint64_t c) { return (a & b) | (a & c) | (b & c); }
+
+void ToggleBit(uint64_t* row, uint32_t bit) { row[bit >> 6] ^= uint64_t(1) << (bit & 63); }
+
+// Per-thread planes of one x slab: rows z of row_words words (bits y), one per axis and signal
+// (solid, full, half). Between slabs every plane is all zero again.
+struct SlabPlanes {
+  SlabPlanes(uint32_t nz, size_t rw) : rw(rw) {
+    for (auto& signals : planes)
+      for (auto& plane : signals) plane.assign(size_t(nz) * rw, 0);
+    for (auto& touched : y_touched) touched.assign(nz, 0);
+    y_leak_rows.assign(nz, 0);
+    z_leak_bits.assign(rw, 0);
+  }
+  uint64_t* Row(int axis, int signal, uint32_t z) { return &planes[axis][signal][size_t(z) * rw]; }
+  size_t rw;
+  std::array<std::array<std::vector<uint64_t>, 3>, 3> planes;  // [axis][solid, full, half]
+  std::array<std::vector<uint8_t>, 3> y_touched;  // per signal: Y row z has toggles
+  std::array<uint32_t, 3> z_first{};              // per signal: first Z row with toggles
+  std::vector<uint8_t> y_leak_rows;   // Y column (x, z) leaks
+  std::vector<uint64_t> z_leak_bits;  // Z column (x, y) leaks: bit y
+  bool z_leaks = false;
+};
+
+// Toggles to parity along a row: a running XOR over its bits; words without toggles take the
+// carry as they are (most of a row is inside or outside).
+void PrefixXorRow(uint64_t* row, size_t rw) {
+  uint64_t carry = 0;
+  for (size_t w = 0; w < rw; ++w) {
+    uint64_t v = row[w];
+    if (v == 0) {
+      row[w] = carry;
+      continue;
+    }
+    v ^= v << 1; v ^= v << 2; v ^= v << 4; v ^= v << 8; v ^= v << 16; v ^= v << 32;
+    v ^= carry;
+    carry = (v >> 63) ? ~uint64_t(0) : 0;
+    row[w] = v;
+  }
+}
+
+// gpu/vote.h's leak-aware vote for one word, exactly as VoteLeakAware computes it.
+uint64_t LeakAwareWord(const uint64_t s[3], const uint64_t leak[3], const uint64_t full[3],
+                       const uint64_t half[3]) {
+  uint64_t known[3], f[3], h[3];
+  for (int a = 0; a < 3; ++a) {
+    known[a] = s[a] | ~leak[a];
+    f[a] = s[a] | (~known[a] & full[a]);
+    h[a] = ~known[a] & ~full[a] & half[a];
+  }
+  const uint64_t two_known = Majority(known[0], known[1], known[2]);
+  const uint64_t all_known = known[0] & known[1] & known[2];
+  const uint64_t two_solid = Majority(s[0], s[1], s[2]);
+  const uint64_t any_solid = s[0] | s[1] | s[2];
+  const uint64_t by_known = two_solid | (any_solid & ~all_known);
+  const uint64_t by_estimate = Majority(f[0], f[1], f[2]) |
+                               ((f[0] | f[1] | f[2]) & (h[0] | h[1] | h[2])) | (h[0] & h[1] & h[2]);
+  return (two_known & by_known) | (~two_known & by_estimate);
+}
+
+int SignalIndex(uint8_t bit) { return bit == kSolid ? 0 : bit == kFull ? 1 : 2; }
+
+// X toggles (at slab k, row z, bit y), sorted by slab.
+struct XToggles {
+  std::vector<uint32_t> offsets;  // per slab
+  std::vector<std::pair<uint32_t, uint8_t>> toggles;  // (z * ny + y, signal mask)
+  std::vector<std::vector<std::pair<uint32_t, std::pair<uint32_t, uint8_t>>>> parts;  // per thread
+};
+
+template <typename T>
+uint64_t CapacityBytes(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
+
+}  // namespace
+
+struct SweepWorkspace::Buffers {
+  std::array<AxisCrossings, 3> axes;
+  XToggles x_toggles;
+  std::vector<uint64_t> x_leak;
+};
+
+SweepWorkspace::SweepWorkspace() : buffers(std::make_unique<Buffers>()) {}
+SweepWorkspace::~SweepWorkspace() = default;
+
+uint64_t SweepWorkspace::bytes() const {
+  uint64_t n = CapacityBytes(buffers->x_toggles.offsets) + CapacityBytes(buffers->x_toggles.toggles) +
+               CapacityBytes(buffers->x_leak);
+  for (const auto& part : buffers->x_toggles.parts) n += CapacityBytes(part);
+  for (const AxisCrossings& a : buffers->axes) {
+    n += CapacityBytes(a.offsets) + CapacityBytes(a.crossings);
+    for (const auto& part : a.parts) n += CapacityBytes(part);
+  }
+  return n;
+}
+
+Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken& cancel,
+                  SweepWorkspace* workspace, BitVolume* solid, SweepTimes* times) {
+  const Clock::time_point start = Clock::now();
+  const Grid& grid = in.grid;
+  const glm::uvec3 d = grid.dims;
+  const PassPlan& plan = *in.plan;
+  const bool vote3 = spec.axes[0] && spec.axes[1] && spec.axes[2];
+  const bool split_open = vote3 && spec.leak_aware;
+
+  JobTables tables;
+  tables.group_of_triangle.resize(in.mesh->triangles.size());
+  for (uint32_t g = 0; g < in.mesh->groups.size(); ++g) {
+    const Group& group = in.mesh->groups[g];
+    std::fill_n(tables.group_of_triangle.begin() + group.first_triangle, group.triangle_count, g);
+  }
+  tables.pass_of_group.resize(in.mesh->groups.size());
+  for (uint32_t p = 0; p < plan.passes.size(); ++p)
+    for (uint32_t g : plan.passes[p].groups) tables.pass_of_group[g] = p;
+
+  std::array<AxisCrossings, 3>& axes = workspace->buffers->axes;
+  for (int axis = 0; axis < 3; ++axis) {
+    if (!spec.axes[axis]) continue;
+    RETURN_IF_ERROR(cancel.Check());
+    CollectCrossings(in, tables, axis, split_open, &axes[axis]);
+    times->crossings += axes[axis].crossings.size();
+  }
+  times->crossings_ms = MsSince(start);
+  const Clock::time_point sweep_start = Clock::now();
+
+  // X columns run through every slab: resolved first into toggles by slab, and one leak plane.
+  const size_t rw = (size_t(d.y) + 63) / 64;
+  std::vector<uint64_t>& x_leak = workspace->buffers->x_leak;
+  x_leak.assign(size_t(d.z) * rw, 0);
+  XToggles& x_toggles = workspace->buffers->x_toggles;
+  x_toggles.offsets.clear();
+  x_toggles.toggles.clear();
+  if (spec.axes[0]) {
+    auto& parts = x_toggles.parts;
+    parts.resize(std::max(1u, in.threads));
+    for (auto& part : parts) part.clear();
+    // Chunks of whole z rows, so that no two threads write one word of x_leak.
+    ParallelForChunks(d.z, in.threads, 16, [&](size_t chunk, size_t zb, size_t ze) {
+      ColumnResolver resolver(plan, tables, 0, d.x, split_open);
+      auto& part = parts[chunk];
+      for (uint32_t z = uint32_t(zb); z < ze; ++z)
+        for (uint32_t y = 0; y < d.y; ++y) {
+          const uint32_t key = y + d.y * z;
+          const Crossing* c = axes[0].crossings.data();
+          const bool leaks = resolver.Resolve(
+              c + axes[0].offsets[key], c + axes[0].offsets[key + 1],
+              [&](uint32_t k, uint8_t mask) { part.push_back({k, {key, mask}}); });
+          if (leaks) x_leak[size_t(z) * rw + (y >> 6)] |= uint64_t(1) << (y & 63);
+        }
+    });
+    x_toggles.offsets.assign(size_t(d.x) + 1, 0);
+    size_t total = 0;
+    for (const auto& part : parts) {
+      total += part.size();
+      for (const auto& t : part) ++x_toggles.offsets[t.first + 1];
+    }
+    for (uint32_t x = 0; x < d.x; ++x) x_toggles.offsets[x + 1] += x_toggles.offsets[x];
+    x_toggles.toggles.resize(total);
+    std::vector<uint32_t> next(x_toggles.offsets.begin(), x_toggles.offsets.end() - 1);
+    for (const auto& part : parts)
+      for (const auto& t : part) x_toggles.toggles[next[t.first]++] = t.second;
+  }
+  RETURN_IF_ERROR(cancel.Check());
+
+  if (solid->dims() != d) *solid = BitVolume(d);
+  const uint64_t last_mask = solid->LastWordMask();
+  std::atomic<bool> cancelled{false};
+  std::vector<uint8_t> x_leak_rows(d.z, 0);
+  for (uint32_t z = 0; z < d.z; ++z)
+    for (size_t w = 0; w < rw; ++w) x_leak_rows[z] |= x_leak[size_t(z) * rw + w] != 0;
+  const int signals = split_open ? 3 : 1;
+  ParallelForChunks(d.x, in.threads, 4, [&](size_t, size_t xb, size_t xe) {
+    SlabPlanes slab(d.z, rw);
+    std::array<std::vector<uint64_t>, 3> x_state;  // X signals at the current slab
+    for (int s = 0; s < signals; ++s) x_state[s].assign(size_t(d.z) * rw, 0);
+    auto apply_x = [&](uint32_t x) {
+      for (uint32_t t = x_toggles.offsets[x]; t < x_toggles.offsets[x + 1]; ++t) {
+        const auto [pos, mask] = x_toggles.toggles[t];
+        const uint32_t z = pos / d.y, y = pos % d.y;
+        for (uint8_t bit : {kSolid, kFull, kHalf})
+          if (mask & bit) ToggleBit(&x_state[SignalIndex(bit)][size_t(z) * rw], y);
+      }
+    };
+    if (spec.axes[0])
+      for (uint32_t x = 0; x < xb; ++x) apply_x(x);
+    ColumnResolver y_resolver(plan, tables, 1, d.y, split_open);
+    ColumnResolver z_resolver(plan, tables, 2, d.z, split_open);
+    const std::vector<uint64_t> zeros(rw, 0);
+    for (uint32_t x = uint32_t(xb); x < xe; ++x) {
+      if ((x & 15) == 0 && !cancel.Check().ok()) {
+        cancelled = true;
+        return;
+      }
+      if (spec.axes[0]) apply_x(x);
+      if (spec.axes[1]) {
+        const Crossing* c = axes[1].crossings.data();
+        for (uint32_t z = 0; z < d.z; ++z) {
+          const uint32_t key = z + d.z * x;
+          slab.y_leak_rows[z] = y_resolver.Resolve(
+              c + axes[1].offsets[key], c + axes[1].offsets[key + 1], [&](uint32_t k, uint8_t mask) {
+                for (uint8_t bit : {kSolid, kFull, kHalf})
+                  if (mask & bit) {
+                    ToggleBit(slab.Row(1, SignalIndex(bit), z), k);
+                    slab.y_touched[SignalIndex(bit)][z] = 1;
+                  }
+              });
+        }
+        for (int s = 0; s < signals; ++s)
+          for (uint32_t z = 0; z < d.z; ++z)
+            if (slab.y_touched[s][z]) PrefixXorRow(slab.Row(1, s, z), rw);
+      }
+      slab.z_first = {d.z, d.z, d.z};
+      slab.z_leaks = false;
+      if (spec.axes[2]) {
+        const Crossing* c = axes[2].crossings.data();
+        for (uint32_t y = 0; y < d.y; ++y) {
+          const uint32_t key = y + d.y * x;
+          const bool leaks = z_resolver.Resolve(
+              c + axes[2].offsets[key], c + axes[2].offsets[key + 1], [&](uint32_t k, uint8_t mask) {
+                for (uint8_t bit : {kSolid, kFull, kHalf})
+                  if (mask & bit) {
+                    ToggleBit(slab.Row(2, SignalIndex(bit), k), y);
+                    slab.z_first[SignalIndex(bit)] = std::min(slab.z_first[SignalIndex(bit)], k);
+                  }
+              });
+          if (leaks) {
+            slab.z_leak_bits[y >> 6] |= uint64_t(1) << (y & 63);
+            slab.z_leaks = true;
+          }
+        }
+        // Toggles to parity along z: each row XORs the one before it.
+        for (int s = 0; s < signals; ++s)
+          for (uint32_t z = slab.z_first[s] + 1; z < d.z; ++z) {
+            uint64_t* row = slab.Row(2, s, z);
+            const uint64_t* prev = slab.Row(2, s, z - 1);
+            for (size_t w = 0; w < rw; ++w) row[w] ^= prev[w];
+          }
+      }
+      const int only = spec.axes[0] ? 0 : spec.axes[1] ? 1 : 2;
+      for (uint32_t z = 0; z < d.z; ++z) {
+        uint64_t* o = solid->Row(x, z);
+        const uint64_t* s[3] = {spec.axes[0] ? &x_state[0][size_t(z) * rw] : zeros.data(),
+                                slab.Row(1, 0, z), slab.Row(2, 0, z)};
+        const bool leaks = split_open && (x_leak_rows[z] || slab.y_leak_rows[z] || slab.z_leaks);
+        if (!vote3) {
+          std::memcpy(o, s[only], rw * sizeof(uint64_t));
+        } else if (!leaks) {
+          // Without a leaking column the leak-aware vote is the plain majority.
+          for (size_t w = 0; w < rw; ++w) o[w] = Majority(s[0][w], s[1][w], s[2][w]);
+        } else {
+          const uint64_t* full[3] = {&x_state[1][size_t(z) * rw], slab.Row(1, 1, z), slab.Row(2, 1, z)};
+          const uint64_t* half[3] = {&x_state[2][size_t(z) * rw], slab.Row(1, 2, z), slab.Row(2, 2, z)};
+          const uint64_t y_leak = slab.y_leak_rows[z] ? ~uint64_t(0) : 0;
+          for (size_t w = 0; w < rw; ++w) {
+            const uint64_t sw[3] = {s[0][w], s[1][w], s[2][w]};
+            const uint64_t lw[3] = {x_leak[size_t(z) * rw + w], y_leak, slab.z_leak_bits[w]};
+            if ((lw[0] | lw[1] | lw[2]) == 0) {
+              o[w] = Majority(sw[0], sw[1], sw[2]);
+              continue;
+            }
+            const uint64_t fw[3] = {full[0][w], full[1][w], full[2][w]};
+            const uint64_t hw[3] = {half[0][w], half[1][w], half[2][w]};
+            o[w] = LeakAwareWord(sw, lw, fw, hw);
+          }
+        }
+        o[rw - 1] &= last_mask;
+      }
+      // Back to all zero for the next slab.
+      for (int s = 0; s < signals; ++s) {
+        for (uint32_t z = 0; z < d.z; ++z)
+          if (slab.y_touched[s][z]) {
+            std::fill_n(slab.Row(1, s, z), rw, 0);
+            slab.y_touched[s][z] = 0;
+          }
+        if (slab.z_first[s] < d.z)
+          std::fill(slab.planes[2][s].begin() + size_t(slab.z_first[s]) * rw, slab.planes[2][s].end(), 0);
+      }
+      if (slab.z_leaks) std::fill(slab.z_leak_bits.begin(), slab.z_leak_bits.end(), 0);
+    }
+  });
+  if (cancelled) return cancel.Check();
+  times->sweep_ms = MsSince(sweep_start);
+  return Status::Ok();
+}
+
+}  // namespace voxel::gpu

@@ -1,0 +1,70 @@
+// The CPU backend's whole-job solid in one pass over memory: every pass's column crossings of
+// each axis are collected once, each column's crossings are resolved into that axis's vote
+// inputs (solid, leak, winding estimate) as toggle positions, and the vote is written once,
+// x slab by x slab. No per-axis volume exists: memory is the crossings, one column plane per
+// X signal and a few slab planes per thread.
+//
+// Same voxels as driving CpuSliceBackend::RenderPass pass by pass and voting with gpu/vote.h
+// (tests/gpu/crossing_sweep_test.cc holds the two equal on every method, vote and mesh).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "common/bit_volume.h"
+#include "common/grid.h"
+#include "common/status.h"
+#include "gpu/mesh_prep.h"
+#include "gpu/pass_plan.h"
+
+namespace voxel::gpu {
+
+class CancelToken;
+
+struct SweepSpec {
+  std::array<bool, 3> axes{true, true, true};  // axes drawn; one alone is taken as the result
+  bool leak_aware = true;                      // with all three axes: gpu/vote.h's leak-aware vote
+};
+
+struct SweepInput {
+  const PreparedMesh* mesh = nullptr;
+  const PassPlan* plan = nullptr;
+  const std::vector<glm::dvec3>* positions = nullptr;  // grid units, as the backend snaps them
+  int subpixel_bits = 16;
+  Grid grid;
+  unsigned threads = 1;
+  // When set, voxels whose value hinges on a near-tie are ORed in (as RenderPass does).
+  BitVolume* tie_sink = nullptr;
+};
+
+struct SweepTimes {
+  double crossings_ms = 0.0;  // rasterization and sorting by column
+  double sweep_ms = 0.0;      // column resolution and the vote, slab by slab
+  uint64_t crossings = 0;     // over all axes
+};
+
+// The crossings and toggle buffers of one job, kept between jobs so that a warm backend does
+// not map and fault them in again. Not thread-safe: one job at a time.
+class SweepWorkspace {
+ public:
+  SweepWorkspace();
+  ~SweepWorkspace();
+  SweepWorkspace(const SweepWorkspace&) = delete;
+  SweepWorkspace& operator=(const SweepWorkspace&) = delete;
+  // Bytes held now (capacity, not use): what a worker keeps between jobs.
+  uint64_t bytes() const;
+
+  struct Buffers;
+  std::unique_ptr<Buffers> buffers;
+};
+
+// Writes the voted solid into *solid (resized to the grid and overwritten). CANCELLED or
+// DEADLINE_EXCEEDED from the token, checked between axes and slab chunks.
+Status SweepSolid(const SweepInput& input, const SweepSpec& spec, const CancelToken& cancel,
+                  SweepWorkspace* workspace, BitVolume* solid, SweepTimes* times);
+
+}  // namespace voxel::gpu

@@ -1,0 +1,141 @@
+// The CPU backend's crossing sweep against the same backend driven pass by pass (the GL
+// backend's path, with the volumes and gpu/vote.h): equal voxel for voxel on every method, vote,
+// grouping, batching, mode and precision, on analytic shapes, the bundled meshes and, where the
+// shared data set is present, every mesh in it.
+#include "gpu/cpu/crossing_sweep.h"
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "gpu/cpu/cpu_slice_backend.h"
+#include "gpu/voxelizer.h"
+#include "io/mesh_loading.h"
+#include "tests/gpu/engine_test_util.h"
+#include "tests/support/shapes.h"
+
+namespace voxel::gpu {
+namespace {
+
+struct Variant {
+  const char* name;
+  VoxelizeOptions options;
+};
+
+std::vector<Variant> Variants() {
+  std::vector<Variant> variants;
+  auto add = [&](const char* name, auto edit) {
+    VoxelizeOptions o;
+    edit(o);
+    variants.push_back({name, o});
+  };
+  add("grouped leak-aware", [](VoxelizeOptions&) {});
+  add("grouped plain", [](VoxelizeOptions& o) { o.vote = Vote::kPlain; });
+  add("components", [](VoxelizeOptions& o) { o.grouping = Grouping::kComponents; });
+  add("no batching", [](VoxelizeOptions& o) { o.batching = false; });
+  add("traditional", [](VoxelizeOptions& o) { o.method = Method::kTraditional; });
+  add("traditional plain", [](VoxelizeOptions& o) {
+    o.method = Method::kTraditional;
+    o.vote = Vote::kPlain;
+  });
+  add("x", [](VoxelizeOptions& o) { o.method = Method::kAxisX; });
+  add("y", [](VoxelizeOptions& o) { o.method = Method::kAxisY; });
+  add("z", [](VoxelizeOptions& o) { o.method = Method::kAxisZ; });
+  add("solid+surface", [](VoxelizeOptions& o) { o.mode = Mode::kSolidAndSurface; });
+  return variants;
+}
+
+BitVolume Run(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options, bool sweep,
+              CpuPrecision precision, VoxelizeStats* stats = nullptr) {
+  auto backend = std::make_unique<CpuSliceBackend>(2, precision);
+  backend->set_sweep(sweep);
+  Voxelizer voxelizer(std::move(backend));
+  StatusOr<VoxelizeResult> result = voxelizer.Voxelize(mesh, grid, options, CancelToken());
+  EXPECT_TRUE(result.ok()) << result.status().ToString();
+  if (!result.ok()) return BitVolume(grid.dims);
+  if (stats) *stats = result->stats;
+  return std::move(result).value().volume;
+}
+
+// Returns the number of variants compared.
+int ExpectSameVoxels(const std::string& name, const Mesh& mesh, const Grid& grid) {
+  int compared = 0;
+  for (const Variant& v : Variants())
+    for (CpuPrecision precision : {CpuPrecision::kExact, CpuPrecision::kGlCompatible}) {
+      const BitVolume by_pass = Run(mesh, grid, v.options, false, precision);
+      VoxelizeStats stats;
+      const BitVolume swept = Run(mesh, grid, v.options, true, precision, &stats);
+      uint64_t differing = 0;
+      for (size_t i = 0; i < by_pass.word_count(); ++i)
+        differing += std::popcount(by_pass.data()[i] ^ swept.data()[i]);
+      EXPECT_EQ(differing, 0u) << name << ", " << v.name << ", precision " << int(precision) << ": "
+                               << by_pass.Count() << " solid pass by pass, " << swept.Count()
+                               << " swept";
+      EXPECT_EQ(stats.solid_voxels, by_pass.Count());
+      ++compared;
+    }
+  return compared;
+}
+
+Grid UnitGrid(glm::uvec3 dims) {
+  Grid grid;
+  grid.dims = dims;
+  grid.voxel_size = 1.0;
+  return grid;
+}
+
+TEST(CrossingSweepTest, AnalyticShapesAreTheSameAsPassByPass) {
+  // Nested, overlapping and open parts, faces on voxel centers, a grid cutting the shapes.
+  Mesh scene = MakeBox({2.5, 2.5, 2.5}, {10.5, 10.5, 10.5});
+  AppendMesh(scene, MakeIcosphere({6.2, 6.1, 5.9}, 2.3, 3));
+  AppendMesh(scene, MakeTorus({14.0, 9.0, 8.0}, 4.0, 1.3, 24, 12));
+  AppendMesh(scene, MakeBoxWithoutFace({3.2, 12.4, 1.7}, {9.9, 18.3, 7.1}, BoxFace::kMaxZ));
+  AppendMesh(scene, MakeUvSphere({17.0, 17.0, 4.0}, 3.0, 16, 8));
+  ExpectSameVoxels("scene 24^3", scene, UnitGrid({24, 21, 19}));
+  ExpectSameVoxels("scene cut", scene, UnitGrid({13, 70, 9}));
+}
+
+TEST(CrossingSweepTest, BundledMeshesAreTheSameAsPassByPass) {
+  for (const char* file : {"bunny.obj", "teapot.obj", "spider.obj", "car.obj", "test_nm.obj"}) {
+    StatusOr<Mesh> mesh = io::LoadMesh(std::string(VOXEL_TEST_DATA) + "/" + file);
+    ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
+    for (uint32_t resolution : {37u, 96u})
+      ExpectSameVoxels(std::string(file) + " at " + std::to_string(resolution), *mesh,
+                       testing::FitOrDie(*mesh, resolution));
+  }
+}
+
+// ../shared/data/meshes beside the checkout (CI has it; a user's machine may not).
+TEST(CrossingSweepTest, SharedMeshesAreTheSameAsPassByPass) {
+  const std::filesystem::path shared =
+      std::filesystem::path(VOXEL_SOURCE_DIR).parent_path() / "shared" / "data" / "meshes";
+  if (!std::filesystem::is_directory(shared)) GTEST_SKIP() << "no " << shared;
+  std::vector<std::filesystem::path> files;
+  for (const auto& entry : std::filesystem::directory_iterator(shared))
+    if (entry.path().extension() == ".obj") files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_FALSE(files.empty());
+  for (const auto& file : files) {
+    StatusOr<Mesh> mesh = io::LoadMesh(file.string());
+    ASSERT_TRUE(mesh.ok()) << file << ": " << mesh.status().ToString();
+    ExpectSameVoxels(file.filename().string() + " at 64", *mesh, testing::FitOrDie(*mesh, 64));
+  }
+}
+
+TEST(CrossingSweepTest, CancelledJobStops) {
+  const Mesh sphere = MakeIcosphere({0, 0, 0}, 1.0, 4);
+  auto backend = std::make_unique<CpuSliceBackend>(1);
+  Voxelizer voxelizer(std::move(backend));
+  CancelToken token;
+  token.Cancel();
+  StatusOr<VoxelizeResult> result =
+      voxelizer.Voxelize(sphere, testing::FitOrDie(sphere, 32), VoxelizeOptions(), token);
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.status().code(), StatusCode::kCancelled);
+}
+
+}  // namespace
+}  // namespace voxel::gpu
