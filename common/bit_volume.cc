@@ -9,6 +9,26 @@ BitVolume::BitVolume(glm::uvec3 dims)
     : dims_(dims), row_words_((size_t(dims.y) + 63) / 64),
       words_(size_t(dims.x) * dims.z * row_words_, 0) {}
 
+void BitVolume::OrAt(const BitVolume& part, glm::uvec3 at) {
+  const glm::uvec3 p = part.dims();
+  for (uint32_t x = 0; x < p.x; ++x)
+    for (uint32_t z = 0; z < p.z; ++z) OrRowAt(at.x + x, at.z + z, at.y, part.Row(x, z), part.row_words());
+}
+
+void BitVolume::OrRowAt(uint32_t x, uint32_t z, uint32_t y0, const uint64_t* bits, size_t words) {
+  uint64_t* dst = Row(x, z) + (y0 >> 6);
+  const unsigned shift = y0 & 63;
+  if (shift == 0) {
+    for (size_t w = 0; w < words; ++w) dst[w] |= bits[w];
+    return;
+  }
+  const size_t room = row_words_ - (y0 >> 6);
+  for (size_t w = 0; w < words; ++w) {
+    dst[w] |= bits[w] << shift;
+    if (w + 1 < room) dst[w + 1] |= bits[w] >> (64 - shift);
+  }
+}
+
 uint64_t BitVolume::LastWordMask() const {
   const uint32_t tail = dims_.y & 63;
   return tail == 0 ? ~uint64_t(0) : (uint64_t(1) << tail) - 1;

@@ -44,6 +44,11 @@ class BitVolume {
 
   void Clear();
   void OrWith(const BitVolume& other);  // dims must match
+  // ORs `part` in with its voxel (0,0,0) at `at`; part must fit: at + part.dims() <= dims().
+  void OrAt(const BitVolume& part, glm::uvec3 at);
+  // ORs `words` words of y bits (bit i = voxel y0 + i; bits past the row's end must be zero)
+  // into row (x, z).
+  void OrRowAt(uint32_t x, uint32_t z, uint32_t y0, const uint64_t* bits, size_t words);
   uint64_t Count() const;
   bool operator==(const BitVolume& other) const;
   bool operator!=(const BitVolume& other) const { return !(*this == other); }

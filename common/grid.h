@@ -16,13 +16,20 @@ struct Grid {
   glm::uvec3 dims{0};
   glm::dvec3 origin{0.0};
   double voxel_size = 0.0;
+  // Non-zero for a window of a larger grid (the engine crops a job to its mesh): voxel (i,j,k)
+  // here is voxel (i,j,k) + offset of the grid whose corner is `origin`. ToGrid subtracts it
+  // exactly, so a window's voxels are bit for bit those of the larger grid. Zero in every grid
+  // that leaves the engine.
+  glm::uvec3 offset{0};
 
   uint64_t VoxelCount() const { return uint64_t(dims.x) * dims.y * dims.z; }
   glm::dvec3 Center(uint32_t i, uint32_t j, uint32_t k) const {
-    return origin + (glm::dvec3(i, j, k) + 0.5) * voxel_size;
+    return origin + (glm::dvec3(i, j, k) + glm::dvec3(offset) + 0.5) * voxel_size;
   }
   // World position -> continuous grid coordinates (voxel (i,j,k) spans [i,i+1) x ...).
-  glm::dvec3 ToGrid(const glm::dvec3& p) const { return (p - origin) / voxel_size; }
+  glm::dvec3 ToGrid(const glm::dvec3& p) const {
+    return (p - origin) / voxel_size - glm::dvec3(offset);
+  }
 };
 
 struct GridOptions {

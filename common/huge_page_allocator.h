@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdlib>
 #include <new>
+#include <vector>
 
 #if defined(__linux__)
 #include <sys/mman.h>
@@ -45,5 +46,9 @@ struct HugePageAllocator {
   template <typename U>
   bool operator==(const HugePageAllocator<U>&) const { return true; }
 };
+
+// A vector for buffers of tens of MiB and more (volumes, crossings), on huge pages.
+template <typename T>
+using BigVector = std::vector<T, HugePageAllocator<T>>;
 
 }  // namespace voxel

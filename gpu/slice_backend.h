@@ -61,14 +61,15 @@ class SliceBackend {
                             const CancelToken& cancel) = 0;
   // Optional, for backends that make the whole solid at once (the CPU backend's crossing
   // sweep): the solid of the job's passes along `axes`, voted leak-aware (`leak_aware`, with
-  // all three axes) or plainly, written once into *solid, with the same voxels as RenderPass
-  // per pass plus gpu/vote.h. Only called when RendersWholeSolid(). Adds per-stage times to
-  // *stage_ms and the passes drawn per axis to draws.
+  // all three axes) or plainly, with the same voxels as RenderPass per pass plus gpu/vote.h,
+  // ORed into *solid with the grid's voxel (0,0,0) at `at` (*solid may be a larger grid's
+  // volume). Only called when RendersWholeSolid(). Adds per-stage times to *stage_ms and the
+  // passes drawn per axis to draws.
   virtual bool RendersWholeSolid() const { return false; }
   virtual Status RenderSolid(const std::array<bool, 3>& axes, bool leak_aware, BitVolume* solid,
-                             std::array<uint32_t, 3>* draws, std::map<std::string, double>* stage_ms,
-                             const CancelToken& cancel) {
-    (void)axes, (void)leak_aware, (void)solid, (void)draws, (void)stage_ms, (void)cancel;
+                             glm::uvec3 at, std::array<uint32_t, 3>* draws,
+                             std::map<std::string, double>* stage_ms, const CancelToken& cancel) {
+    (void)axes, (void)leak_aware, (void)solid, (void)at, (void)draws, (void)stage_ms, (void)cancel;
     return Internal("RenderSolid is not implemented by this backend");
   }
   // ORs every voxel whose box a triangle touches (exact triangle/box overlap) into *surface.

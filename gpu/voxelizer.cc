@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include <glm/common.hpp>
+
 #include "gpu/pass_plan.h"
 #include "gpu/slice_backend.h"
 #include "gpu/vote.h"
@@ -17,6 +19,19 @@ double MsSince(Clock::time_point t) {
 
 Grouping GroupingFor(const VoxelizeOptions& options) {
   return options.method == Method::kTraditional ? Grouping::kSingle : options.grouping;
+}
+
+// The voxels a job can set: those whose centers lie in the mesh's box, and one more on every
+// side for surface voxels (a voxel's box reaches half a voxel past its center), clamped to the
+// grid. Beyond it the columns hold no crossing, or only crossings already behind them.
+VoxelBox JobWindow(const PreparedMesh& mesh, const Grid& grid) {
+  Box3 bounds;
+  for (const Group& g : mesh.groups) bounds.Extend(g.bounds);
+  VoxelBox window = VoxelBoxOf(bounds, grid);
+  if (bounds.empty) return window;
+  window.lo = glm::max(window.lo, glm::uvec3(1)) - glm::uvec3(1);
+  window.hi = glm::min(window.hi + glm::uvec3(1), grid.dims);
+  return window;
 }
 
 }  // namespace
@@ -56,16 +71,34 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
   prep_options.join_tolerance = options.join_tolerance_voxels * grid.voxel_size;
   const PreparedMesh prepared = PrepareMesh(mesh, prep_options);
   const bool batching = options.batching && options.method != Method::kTraditional;
-  const PassPlan plan = PlanPasses(prepared, grid, batching);
+  // The job runs on the window of the grid that the mesh can reach, so a cubic or padded grid
+  // costs what the mesh's own box costs; the rest of the volume stays empty.
+  VoxelBox window{glm::uvec3(0), grid.dims};
+  if (options.crop_to_mesh) window = JobWindow(prepared, grid);
+  const Grid full_grid = grid;  // what the caller gets back
+  Grid job_grid = grid;
+  job_grid.offset += window.lo;
+  job_grid.dims = window.hi - window.lo;
+  const bool cropped = job_grid.dims != grid.dims;
+  const PassPlan plan = PlanPasses(prepared, job_grid, batching);
   stats.triangles_in = prepared.triangles_in;
   stats.triangles_dropped = prepared.dropped_degenerate + prepared.dropped_invalid;
   stats.components = prepared.components;
   stats.groups = uint32_t(prepared.groups.size());
   for (const Group& g : prepared.groups) stats.open_groups += g.closed ? 0 : 1;
   stats.stage_ms["prep"] = MsSince(start);
-
-  RETURN_IF_ERROR(backend_->Begin(prepared, grid, plan));
-  result.volume = BitVolume(grid.dims);
+  if (job_grid.VoxelCount() == 0) {  // no triangle reaches the grid
+    result.volume = BitVolume(full_grid.dims);
+    stats.stage_ms["total"] = MsSince(start);
+    return result;
+  }
+  RETURN_IF_ERROR(backend_->Begin(prepared, job_grid, plan));
+  // A whole-solid backend writes a solid job straight into the caller's volume; otherwise the
+  // window's volume is made, then placed.
+  const bool in_place = backend_->RendersWholeSolid() && options.mode == Mode::kSolid;
+  BitVolume cropped_volume;
+  BitVolume& volume = cropped && !in_place ? cropped_volume : result.volume;
+  volume = BitVolume(in_place ? full_grid.dims : job_grid.dims);
 
   if (options.mode != Mode::kSurface) {
     std::vector<int> axes;
@@ -81,7 +114,8 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
     if (backend_->RendersWholeSolid()) {
       std::array<bool, 3> drawn{false, false, false};
       for (int axis : axes) drawn[axis] = true;
-      RETURN_IF_ERROR(backend_->RenderSolid(drawn, leak_aware, &result.volume, &stats.passes,
+      RETURN_IF_ERROR(backend_->RenderSolid(drawn, leak_aware, &volume,
+                                            in_place ? window.lo : glm::uvec3(0), &stats.passes,
                                             &stats.stage_ms, cancel));
     } else {
       std::array<AxisVotes, 3>& votes = workspace_->votes;
@@ -89,7 +123,7 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
       BitVolume& entries = workspace_->entries;
       const Clock::time_point draw_start = Clock::now();
       for (int axis : axes) {
-        votes[axis].Reset(grid.dims);
+        votes[axis].Reset(job_grid.dims);
         bool solid_is_zero = true;  // until the first pass lands in it
         for (uint32_t p = 0; p < plan.passes.size(); ++p) {
           if (!leak_aware || !plan.passes[p].open) {
@@ -100,10 +134,10 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
             RETURN_IF_ERROR(backend_->RenderPass(axis, p, out, &stats.passes[axis], cancel));
             continue;
           }
-          if (exits.dims() != grid.dims) exits = entries = BitVolume(grid.dims);
+          if (exits.dims() != job_grid.dims) exits = entries = BitVolume(job_grid.dims);
           exits.Clear();
           entries.Clear();
-          BitVolume odd_exits = MakeColumnMask(axis, grid), odd_entries = MakeColumnMask(axis, grid);
+          BitVolume odd_exits = MakeColumnMask(axis, job_grid), odd_entries = MakeColumnMask(axis, job_grid);
           const PassOutput out{&exits, &odd_exits, &entries, &odd_entries, /*outputs_zero=*/true};
           RETURN_IF_ERROR(backend_->RenderPass(axis, p, out, &stats.passes[axis], cancel));
           AccumulateOpenPass(axis, exits, entries, odd_exits, odd_entries, &votes[axis]);
@@ -116,11 +150,11 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
 
       const Clock::time_point vote_start = Clock::now();
       if (axes.size() == 1) {
-        result.volume = votes[axes[0]].solid;
+        volume = votes[axes[0]].solid;
       } else if (!leak_aware) {
-        VotePlain(votes, &result.volume);
+        VotePlain(votes, &volume);
       } else {
-        VoteLeakAware(votes, &result.volume);
+        VoteLeakAware(votes, &volume);
       }
       stats.stage_ms["vote"] = MsSince(vote_start);
     }
@@ -128,8 +162,12 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
 
   if (options.mode != Mode::kSolid) {
     const Clock::time_point surface_start = Clock::now();
-    RETURN_IF_ERROR(backend_->RenderSurface(&result.volume, cancel));
+    RETURN_IF_ERROR(backend_->RenderSurface(&volume, cancel));
     stats.stage_ms["surface"] = MsSince(surface_start) - backend_->TakeReadbackMs();
+  }
+  if (cropped && !in_place) {
+    result.volume = BitVolume(full_grid.dims);
+    result.volume.OrAt(cropped_volume, window.lo);
   }
   stats.solid_voxels = result.volume.Count();
   stats.stage_ms["total"] = MsSince(start);

@@ -38,6 +38,10 @@ struct VoxelizeOptions {
   Grouping grouping = Grouping::kAdaptive;
   // Open pieces whose boundaries come this close (in voxels) are joined into one group.
   double join_tolerance_voxels = 0.25;
+  // Run on the window of the grid that the mesh reaches (its voxel box and one voxel more),
+  // the rest empty; false runs on the whole grid (the same voxels inside the mesh's box; beyond
+  // it open parts' parity can reach the grid's end under the plain vote and single axes).
+  bool crop_to_mesh = true;
 };
 
 // Cancellation and deadline for one job; checked between passes and bit ranges.

@@ -36,8 +36,8 @@ class CpuSliceBackend final : public SliceBackend {
   // The crossing sweep (crossing_sweep.h), unless turned off to drive RenderPass per pass.
   bool RendersWholeSolid() const override { return sweep_; }
   Status RenderSolid(const std::array<bool, 3>& axes, bool leak_aware, BitVolume* solid,
-                     std::array<uint32_t, 3>* draws, std::map<std::string, double>* stage_ms,
-                     const CancelToken& cancel) override;
+                     glm::uvec3 at, std::array<uint32_t, 3>* draws,
+                     std::map<std::string, double>* stage_ms, const CancelToken& cancel) override;
   // false: the engine drives RenderPass pass by pass (the GL backend's path), for comparison.
   void set_sweep(bool sweep) { sweep_ = sweep; }
 

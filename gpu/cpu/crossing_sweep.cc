@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "common/huge_page_allocator.h"
 #include "gpu/cpu/column_raster.h"
 #include "gpu/grid_space.h"
 #include "gpu/parallel_for.h"
@@ -43,9 +44,9 @@ struct KeyedCrossing {
 };
 
 struct AxisCrossings {
-  std::vector<uint32_t> offsets;  // per column key: its crossings are [offsets[c], offsets[c + 1])
-  std::vector<Crossing> crossings;
-  std::vector<std::vector<KeyedCrossing>> parts;  // per thread, before sorting by column
+  BigVector<uint32_t> offsets;  // per column key: its crossings are [offsets[c], offsets[c + 1])
+  BigVector<Crossing> crossings;
+  std::vector<BigVector<KeyedCrossing>> parts;  // per thread, before sorting by column
 };
 
 struct JobTables {
@@ -87,11 +88,11 @@ void CollectCrossings(const SweepInput& in, const JobTables& tables, int axis, b
   const std::vector<glm::dvec3>& positions = *in.positions;
   BitVolume* ties = in.tie_sink;
 
-  std::vector<std::vector<KeyedCrossing>>& parts = out->parts;
+  std::vector<BigVector<KeyedCrossing>>& parts = out->parts;
   parts.resize(std::max(1u, in.threads));
   for (auto& part : parts) part.clear();
   ParallelForChunks(mesh.triangles.size(), in.threads, 1024, [&](size_t chunk, size_t b, size_t e) {
-    std::vector<KeyedCrossing>& part = parts[chunk];
+    BigVector<KeyedCrossing>& part = parts[chunk];
     for (size_t t = b; t < e; ++t) {
       const uint32_t g = tables.group_of_triangle[t];
       const Pass& pass = plan.passes[tables.pass_of_group[g]];
@@ -121,9 +122,11 @@ void CollectCrossings(const SweepInput& in, const JobTables& tables, int axis, b
   }
   for (size_t c = 0; c < columns; ++c) out->offsets[c + 1] += out->offsets[c];
   out->crossings.resize(total);
-  std::vector<uint32_t> next(out->offsets.begin(), out->offsets.end() - 1);
+  // offsets[c] walks from c's start to its end, which is c + 1's start; then shift back.
   for (const auto& part : parts)
-    for (const KeyedCrossing& k : part) out->crossings[next[k.key]++] = k.crossing;
+    for (const KeyedCrossing& k : part) out->crossings[out->offsets[k.key]++] = k.crossing;
+  for (size_t c = columns; c > 0; --c) out->offsets[c] = out->offsets[c - 1];
+  out->offsets[0] = 0;
 }
 
 // Resolves one column's crossings into toggle positions of its axis's signals: solid = OR of
@@ -301,13 +304,13 @@ int SignalIndex(uint8_t bit) { return bit == kSolid ? 0 : bit == kFull ? 1 : 2; 
 // X toggles (at slab k, row z, bit y), sorted by slab.
 struct XToggles {
   std::vector<uint32_t> offsets;  // per slab
-  std::vector<std::pair<uint32_t, uint8_t>> toggles;  // (z * ny + y, signal mask)
-  std::vector<std::vector<std::pair<uint32_t, std::pair<uint32_t, uint8_t>>>> parts;  // per thread
+  BigVector<std::pair<uint32_t, uint8_t>> toggles;  // (z * ny + y, signal mask)
+  std::vector<BigVector<std::pair<uint32_t, std::pair<uint32_t, uint8_t>>>> parts;  // per thread
 };
 
-template <typename T>
-uint64_t CapacityBytes(const std::vector<T>& v) {
-  return v.capacity() * sizeof(T);
+template <typename Vector>
+uint64_t CapacityBytes(const Vector& v) {
+  return v.capacity() * sizeof(typename Vector::value_type);
 }
 
 }  // namespace
@@ -333,7 +336,7 @@ uint64_t SweepWorkspace::bytes() const {
 }
 
 Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken& cancel,
-                  SweepWorkspace* workspace, BitVolume* solid, SweepTimes* times) {
+                  SweepWorkspace* workspace, const SolidRowSink& sink, SweepTimes* times) {
   const Clock::time_point start = Clock::now();
   const Grid& grid = in.grid;
   const glm::uvec3 d = grid.dims;
@@ -394,14 +397,14 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     }
     for (uint32_t x = 0; x < d.x; ++x) x_toggles.offsets[x + 1] += x_toggles.offsets[x];
     x_toggles.toggles.resize(total);
-    std::vector<uint32_t> next(x_toggles.offsets.begin(), x_toggles.offsets.end() - 1);
     for (const auto& part : parts)
-      for (const auto& t : part) x_toggles.toggles[next[t.first]++] = t.second;
+      for (const auto& t : part) x_toggles.toggles[x_toggles.offsets[t.first]++] = t.second;
+    for (uint32_t x = d.x; x > 0; --x) x_toggles.offsets[x] = x_toggles.offsets[x - 1];
+    x_toggles.offsets[0] = 0;
   }
   RETURN_IF_ERROR(cancel.Check());
 
-  if (solid->dims() != d) *solid = BitVolume(d);
-  const uint64_t last_mask = solid->LastWordMask();
+  const uint64_t last_mask = d.y % 64 == 0 ? ~uint64_t(0) : (uint64_t(1) << (d.y % 64)) - 1;
   std::atomic<bool> cancelled{false};
   std::vector<uint8_t> x_leak_rows(d.z, 0);
   for (uint32_t z = 0; z < d.z; ++z)
@@ -424,6 +427,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     ColumnResolver y_resolver(plan, tables, 1, d.y, split_open);
     ColumnResolver z_resolver(plan, tables, 2, d.z, split_open);
     const std::vector<uint64_t> zeros(rw, 0);
+    std::vector<uint64_t> out_row(rw);
     for (uint32_t x = uint32_t(xb); x < xe; ++x) {
       if ((x & 15) == 0 && !cancel.Check().ok()) {
         cancelled = true;
@@ -476,7 +480,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
       }
       const int only = spec.axes[0] ? 0 : spec.axes[1] ? 1 : 2;
       for (uint32_t z = 0; z < d.z; ++z) {
-        uint64_t* o = solid->Row(x, z);
+        uint64_t* o = out_row.data();
         const uint64_t* s[3] = {spec.axes[0] ? &x_state[0][size_t(z) * rw] : zeros.data(),
                                 slab.Row(1, 0, z), slab.Row(2, 0, z)};
         const bool leaks = split_open && (x_leak_rows[z] || slab.y_leak_rows[z] || slab.z_leaks);
@@ -502,6 +506,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
           }
         }
         o[rw - 1] &= last_mask;
+        sink(x, z, o);
       }
       // Back to all zero for the next slab.
       for (int s = 0; s < signals; ++s) {

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -62,9 +63,14 @@ class SweepWorkspace {
   std::unique_ptr<Buffers> buffers;
 };
 
-// Writes the voted solid into *solid (resized to the grid and overwritten). CANCELLED or
-// DEADLINE_EXCEEDED from the token, checked between axes and slab chunks.
+// Takes each finished row of the voted solid: row (x, z) of the grid, its y bits in
+// ceil(ny / 64) words (padding bits zero). Called on the sweep's threads: every row once, the
+// rows of one x from one thread, different x concurrently.
+using SolidRowSink = std::function<void(uint32_t x, uint32_t z, const uint64_t* bits)>;
+
+// Hands every row of the voted solid to `sink`. CANCELLED or DEADLINE_EXCEEDED from the token,
+// checked between axes and slab chunks.
 Status SweepSolid(const SweepInput& input, const SweepSpec& spec, const CancelToken& cancel,
-                  SweepWorkspace* workspace, BitVolume* solid, SweepTimes* times);
+                  SweepWorkspace* workspace, const SolidRowSink& sink, SweepTimes* times);
 
 }  // namespace voxel::gpu

@@ -140,6 +140,35 @@ TEST(BitVolumeTest, OrWithIsUnionOfVoxels) {
   EXPECT_EQ(c.Count(), expected);
 }
 
+TEST(BitVolumeTest, OrAtPlacesThePartAtEveryOffsetAndLeavesTheRest) {
+  const glm::uvec3 d(7, 200, 6);
+  const BitVolume base = Random(d, 7, 0.1);
+  for (const glm::uvec3 part_dims : {glm::uvec3(3, 64, 2), glm::uvec3(4, 71, 5), glm::uvec3(7, 200, 6),
+                                     glm::uvec3(1, 1, 1), glm::uvec3(2, 129, 3)})
+    for (const uint32_t y0 : {0u, 1u, 63u, 64u, 65u, 70u, 127u}) {
+      if (y0 + part_dims.y > d.y) continue;
+      const glm::uvec3 at(d.x - part_dims.x, y0, d.z - part_dims.z);
+      const BitVolume part = Random(part_dims, y0 + part_dims.y, 0.5);
+      BitVolume v = base;
+      v.OrAt(part, at);
+      for (uint32_t x = 0; x < d.x; ++x)
+        for (uint32_t y = 0; y < d.y; ++y)
+          for (uint32_t z = 0; z < d.z; ++z) {
+            const glm::uvec3 q = glm::uvec3(x, y, z) - at;
+            const bool inside = x >= at.x && y >= at.y && z >= at.z && q.x < part_dims.x &&
+                                q.y < part_dims.y && q.z < part_dims.z;
+            ASSERT_EQ(v.Get(x, y, z), base.Get(x, y, z) || (inside && part.Get(q.x, q.y, q.z)))
+                << x << "," << y << "," << z << " part " << part_dims.y << " at y " << y0;
+          }
+      // Padding bits stay zero, which Count and == rely on.
+      uint64_t counted = 0;
+      for (uint32_t x = 0; x < d.x; ++x)
+        for (uint32_t z = 0; z < d.z; ++z)
+          for (uint32_t y = 0; y < d.y; ++y) counted += v.Get(x, y, z);
+      EXPECT_EQ(v.Count(), counted);
+    }
+}
+
 TEST(BitVolumeTest, EqualityComparesDimsAndVoxels) {
   const BitVolume a = Random({3, 70, 2}, 5, 0.5);
   BitVolume b = a;

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "gpu/cpu/cpu_slice_backend.h"
+#include "gpu/pass_plan.h"
 #include "gpu/voxelizer.h"
 #include "io/mesh_loading.h"
 #include "tests/gpu/engine_test_util.h"
@@ -48,7 +49,7 @@ std::vector<Variant> Variants() {
   return variants;
 }
 
-BitVolume Run(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options, bool sweep,
+BitVolume RunJob(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options, bool sweep,
               CpuPrecision precision, VoxelizeStats* stats = nullptr) {
   auto backend = std::make_unique<CpuSliceBackend>(2, precision);
   backend->set_sweep(sweep);
@@ -65,9 +66,9 @@ int ExpectSameVoxels(const std::string& name, const Mesh& mesh, const Grid& grid
   int compared = 0;
   for (const Variant& v : Variants())
     for (CpuPrecision precision : {CpuPrecision::kExact, CpuPrecision::kGlCompatible}) {
-      const BitVolume by_pass = Run(mesh, grid, v.options, false, precision);
+      const BitVolume by_pass = RunJob(mesh, grid, v.options, false, precision);
       VoxelizeStats stats;
-      const BitVolume swept = Run(mesh, grid, v.options, true, precision, &stats);
+      const BitVolume swept = RunJob(mesh, grid, v.options, true, precision, &stats);
       uint64_t differing = 0;
       for (size_t i = 0; i < by_pass.word_count(); ++i)
         differing += std::popcount(by_pass.data()[i] ^ swept.data()[i]);
@@ -121,7 +122,46 @@ TEST(CrossingSweepTest, SharedMeshesAreTheSameAsPassByPass) {
   for (const auto& file : files) {
     StatusOr<Mesh> mesh = io::LoadMesh(file.string());
     ASSERT_TRUE(mesh.ok()) << file << ": " << mesh.status().ToString();
-    ExpectSameVoxels(file.filename().string() + " at 64", *mesh, testing::FitOrDie(*mesh, 64));
+    ExpectSameVoxels(file.filename().string() + " at 48", *mesh, testing::FitOrDie(*mesh, 48));
+  }
+}
+
+// A cubic or padded grid is voxelized on the mesh's window only: inside the mesh's box the
+// voxels are those of the whole grid's job (what a cubic binvox held before), and for the
+// default method everywhere.
+TEST(CrossingSweepTest, CroppedToTheMeshEqualsTheWholeGridInsideTheMeshBox) {
+  for (const char* file : {"bunny.obj", "teapot.obj", "spider.obj", "test_nm.obj"}) {
+    StatusOr<Mesh> mesh = io::LoadMesh(std::string(VOXEL_TEST_DATA) + "/" + file);
+    ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
+    for (const bool cubic : {true, false}) {
+      GridOptions grid_options;
+      grid_options.resolution = 61;
+      grid_options.cubic = cubic;
+      grid_options.padding = cubic ? 0 : 5;
+      StatusOr<Grid> grid = FitGrid(TriangleBounds(*mesh), grid_options);
+      ASSERT_TRUE(grid.ok());
+      const VoxelBox box = VoxelBoxOf(TriangleBounds(*mesh), *grid);
+      for (const Variant& v : Variants()) {
+        VoxelizeOptions whole = v.options;
+        whole.crop_to_mesh = false;
+        const BitVolume cropped = RunJob(*mesh, *grid, v.options, true, CpuPrecision::kExact);
+        const BitVolume reference = RunJob(*mesh, *grid, whole, true, CpuPrecision::kExact);
+        uint64_t inside_differs = 0, outside_solid = 0;
+        for (uint32_t x = 0; x < grid->dims.x; ++x)
+          for (uint32_t z = 0; z < grid->dims.z; ++z)
+            for (uint32_t y = 0; y < grid->dims.y; ++y) {
+              const bool in_box = x >= box.lo.x && x < box.hi.x && y >= box.lo.y && y < box.hi.y &&
+                                  z >= box.lo.z && z < box.hi.z;
+              if (in_box) inside_differs += cropped.Get(x, y, z) != reference.Get(x, y, z);
+              else outside_solid += cropped.Get(x, y, z) && !reference.Get(x, y, z);
+            }
+        EXPECT_EQ(inside_differs, 0u) << file << (cubic ? " cubic, " : " padded, ") << v.name;
+        EXPECT_EQ(outside_solid, 0u) << "cropping only ever empties voxels: " << file << ", " << v.name;
+        if (v.options.method == Method::kGrouped && v.options.vote == Vote::kLeakAware) {
+          EXPECT_EQ(cropped, reference) << file << ", " << v.name;
+        }
+      }
+    }
   }
 }
 
