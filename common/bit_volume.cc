@@ -85,29 +85,34 @@ std::vector<uint8_t> BitVolume::PackBits() const {
 }
 
 void BitVolume::ForEachRun(const std::function<void(bool, uint64_t)>& fn) const {
-  bool current = false;
-  uint64_t length = 0;
-  for (size_t r = 0; r < row_count(); ++r) {
-    const uint64_t* row = &words_[r * row_words_];
-    uint32_t y = 0;
-    while (y < dims_.y) {
-      const uint64_t word = row[y >> 6];
-      const uint32_t in_word = std::min<uint32_t>(64 - (y & 63), dims_.y - y);
-      // Skip a whole stretch of equal bits inside this word at once.
-      uint64_t bits = (word >> (y & 63));
-      if (!current) bits = ~bits;
-      const uint32_t same = std::min<uint32_t>(std::countr_one(bits), in_word);
-      if (same > 0) {
-        length += same;
-        y += same;
-        continue;
-      }
-      if (length > 0) fn(current, length);
-      current = !current;
-      length = 0;
+  RunTracker runs(fn);
+  for (size_t r = 0; r < row_count(); ++r) runs.AddRow(&words_[r * row_words_], dims_.y);
+  runs.Finish();
+}
+
+void RunTracker::AddRow(const uint64_t* row, uint32_t ny) {
+  uint32_t y = 0;
+  while (y < ny) {
+    const uint64_t word = row[y >> 6];
+    const uint32_t in_word = std::min<uint32_t>(64 - (y & 63), ny - y);
+    // Skip a whole stretch of equal bits inside this word at once.
+    uint64_t bits = (word >> (y & 63));
+    if (!current_) bits = ~bits;
+    const uint32_t same = std::min<uint32_t>(std::countr_one(bits), in_word);
+    if (same > 0) {
+      length_ += same;
+      y += same;
+      continue;
     }
+    if (length_ > 0) fn_(current_, length_);
+    current_ = !current_;
+    length_ = 0;
   }
-  if (length > 0) fn(current, length);
+}
+
+void RunTracker::Finish() {
+  if (length_ > 0) fn_(current_, length_);
+  length_ = 0;
 }
 
 }  // namespace voxel

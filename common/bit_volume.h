@@ -65,4 +65,20 @@ class BitVolume {
   std::vector<uint64_t, HugePageAllocator<uint64_t>> words_;
 };
 
+// Maximal runs of equal voxels over rows of y bits given one after another (binvox order when
+// the rows come x slowest, then z): fn(value, length) is called as each run ends, and by
+// Finish for the last one. Lets a writer take a volume a slab at a time.
+class RunTracker {
+ public:
+  explicit RunTracker(std::function<void(bool, uint64_t)> fn) : fn_(std::move(fn)) {}
+  // `bits` holds ny voxels in ceil(ny / 64) words.
+  void AddRow(const uint64_t* bits, uint32_t ny);
+  void Finish();
+
+ private:
+  std::function<void(bool, uint64_t)> fn_;
+  bool current_ = false;
+  uint64_t length_ = 0;
+};
+
 }  // namespace voxel

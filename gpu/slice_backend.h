@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 
@@ -25,6 +26,10 @@
 namespace voxel::gpu {
 
 class CancelToken;
+
+// Takes each finished row of a solid: row (x, z) of the job's grid, its y bits in
+// ceil(ny / 64) words (padding bits zero). Every row once; the rows of one x from one thread.
+using SolidRowSink = std::function<void(uint32_t x, uint32_t z, const uint64_t* bits)>;
 
 // Where a pass's parity goes. Without `entries` all crossings go to `parity` (and, for open
 // passes, each column's total crossing parity to `odd`). With `entries` the pass is split by the
@@ -62,14 +67,13 @@ class SliceBackend {
   // Optional, for backends that make the whole solid at once (the CPU backend's crossing
   // sweep): the solid of the job's passes along `axes`, voted leak-aware (`leak_aware`, with
   // all three axes) or plainly, with the same voxels as RenderPass per pass plus gpu/vote.h,
-  // ORed into *solid with the grid's voxel (0,0,0) at `at` (*solid may be a larger grid's
-  // volume). Only called when RendersWholeSolid(). Adds per-stage times to *stage_ms and the
-  // passes drawn per axis to draws.
+  // each row handed to `rows` (in order and one at a time when `ordered`). Only called when
+  // RendersWholeSolid(). Adds per-stage times to *stage_ms and the passes per axis to draws.
   virtual bool RendersWholeSolid() const { return false; }
-  virtual Status RenderSolid(const std::array<bool, 3>& axes, bool leak_aware, BitVolume* solid,
-                             glm::uvec3 at, std::array<uint32_t, 3>* draws,
+  virtual Status RenderSolid(const std::array<bool, 3>& axes, bool leak_aware,
+                             const SolidRowSink& rows, bool ordered, std::array<uint32_t, 3>* draws,
                              std::map<std::string, double>* stage_ms, const CancelToken& cancel) {
-    (void)axes, (void)leak_aware, (void)solid, (void)at, (void)draws, (void)stage_ms, (void)cancel;
+    (void)axes, (void)leak_aware, (void)rows, (void)ordered, (void)draws, (void)stage_ms, (void)cancel;
     return Internal("RenderSolid is not implemented by this backend");
   }
   // ORs every voxel whose box a triangle touches (exact triangle/box overlap) into *surface.

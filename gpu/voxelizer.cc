@@ -61,6 +61,39 @@ Voxelizer::~Voxelizer() = default;
 StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
                                              const VoxelizeOptions& options,
                                              const CancelToken& cancel) const {
+  VoxelizeResult result;
+  ASSIGN_OR_RETURN(result.stats, Run(mesh, grid, options, cancel, &result.volume, nullptr));
+  return result;
+}
+
+StatusOr<VoxelizeStats> Voxelizer::VoxelizeSlabs(const Mesh& mesh, const Grid& grid,
+                                                 const VoxelizeOptions& options,
+                                                 const CancelToken& cancel,
+                                                 const SlabSink& sink) const {
+  return Run(mesh, grid, options, cancel, nullptr, &sink);
+}
+
+namespace {
+
+// Hands the x slabs of `volume` (of dims `d`; null: all empty) to the sink in order, counting
+// their voxels.
+Status EmitSlabs(const BitVolume* volume, glm::uvec3 d, const SlabSink& sink, uint64_t* solid) {
+  BitVolume slab(glm::uvec3(1, d.y, d.z));
+  for (uint32_t x = 0; x < d.x; ++x) {
+    if (volume != nullptr) {
+      std::copy(volume->Row(x, 0), volume->Row(x, 0) + size_t(d.z) * volume->row_words(), slab.data());
+      *solid += slab.Count();
+    }
+    RETURN_IF_ERROR(sink(x, slab));
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
+                                       const VoxelizeOptions& options, const CancelToken& cancel,
+                                       BitVolume* volume_out, const SlabSink* slabs) const {
   const Clock::time_point start = Clock::now();
   VoxelizeResult result;
   VoxelizeStats& stats = result.stats;
@@ -88,17 +121,50 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
   for (const Group& g : prepared.groups) stats.open_groups += g.closed ? 0 : 1;
   stats.stage_ms["prep"] = MsSince(start);
   if (job_grid.VoxelCount() == 0) {  // no triangle reaches the grid
-    result.volume = BitVolume(full_grid.dims);
+    if (slabs != nullptr) {
+      RETURN_IF_ERROR(EmitSlabs(nullptr, full_grid.dims, *slabs, &stats.solid_voxels));
+    } else {
+      *volume_out = BitVolume(full_grid.dims);
+    }
     stats.stage_ms["total"] = MsSince(start);
-    return result;
+    return stats;
   }
   RETURN_IF_ERROR(backend_->Begin(prepared, job_grid, plan));
-  // A whole-solid backend writes a solid job straight into the caller's volume; otherwise the
-  // window's volume is made, then placed.
+  // A whole-solid backend writes a solid job straight into the caller's volume, or slab by slab
+  // into the slab sink; otherwise the window's volume is made, then placed or handed on.
   const bool in_place = backend_->RendersWholeSolid() && options.mode == Mode::kSolid;
+  const bool streamed = in_place && slabs != nullptr;
   BitVolume cropped_volume;
   BitVolume& volume = cropped && !in_place ? cropped_volume : result.volume;
-  volume = BitVolume(in_place ? full_grid.dims : job_grid.dims);
+  if (!streamed) volume = BitVolume(in_place ? full_grid.dims : job_grid.dims);
+  // Streamed: the window's rows arrive in order; each full slab is assembled, empty slabs
+  // outside the window are handed on as they are passed.
+  BitVolume slab(glm::uvec3(1, full_grid.dims.y, full_grid.dims.z));
+  uint32_t slabs_done = 0;
+  Status slab_status;
+  auto emit_empty_until = [&](uint32_t x) {
+    for (; slabs_done < x && slab_status.ok(); ++slabs_done) {
+      slab.Clear();
+      slab_status = (*slabs)(slabs_done, slab);
+    }
+  };
+  const size_t row_words = (size_t(job_grid.dims.y) + 63) / 64;
+  const SolidRowSink row_sink = [&](uint32_t x, uint32_t z, const uint64_t* bits) {
+    if (!streamed) {
+      volume.OrRowAt(window.lo.x + x, window.lo.z + z, window.lo.y, bits, row_words);
+      return;
+    }
+    if (!slab_status.ok()) return;
+    if (z == 0) {
+      emit_empty_until(window.lo.x + x);
+      slab.Clear();
+    }
+    slab.OrRowAt(0, window.lo.z + z, window.lo.y, bits, row_words);
+    if (z + 1 == job_grid.dims.z && slab_status.ok()) {
+      stats.solid_voxels += slab.Count();
+      slab_status = (*slabs)(slabs_done++, slab);
+    }
+  };
 
   if (options.mode != Mode::kSurface) {
     std::vector<int> axes;
@@ -114,9 +180,16 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
     if (backend_->RendersWholeSolid()) {
       std::array<bool, 3> drawn{false, false, false};
       for (int axis : axes) drawn[axis] = true;
-      RETURN_IF_ERROR(backend_->RenderSolid(drawn, leak_aware, &volume,
-                                            in_place ? window.lo : glm::uvec3(0), &stats.passes,
-                                            &stats.stage_ms, cancel));
+      if (in_place) {
+        RETURN_IF_ERROR(backend_->RenderSolid(drawn, leak_aware, row_sink, streamed, &stats.passes,
+                                              &stats.stage_ms, cancel));
+      } else {
+        const SolidRowSink into_window = [&volume, row_words](uint32_t x, uint32_t z, const uint64_t* bits) {
+          volume.OrRowAt(x, z, 0, bits, row_words);
+        };
+        RETURN_IF_ERROR(backend_->RenderSolid(drawn, leak_aware, into_window, false, &stats.passes,
+                                              &stats.stage_ms, cancel));
+      }
     } else {
       std::array<AxisVotes, 3>& votes = workspace_->votes;
       BitVolume& exits = workspace_->exits;
@@ -169,9 +242,17 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
     result.volume = BitVolume(full_grid.dims);
     result.volume.OrAt(cropped_volume, window.lo);
   }
-  stats.solid_voxels = result.volume.Count();
+  if (streamed) {
+    emit_empty_until(full_grid.dims.x);
+    RETURN_IF_ERROR(slab_status);
+  } else if (slabs != nullptr) {
+    RETURN_IF_ERROR(EmitSlabs(&result.volume, full_grid.dims, *slabs, &stats.solid_voxels));
+  } else {
+    stats.solid_voxels = result.volume.Count();
+    *volume_out = std::move(result.volume);
+  }
   stats.stage_ms["total"] = MsSince(start);
-  return result;
+  return stats;
 }
 
 }  // namespace voxel::gpu

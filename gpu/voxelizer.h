@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -86,6 +87,10 @@ struct VoxelizeResult {
   VoxelizeStats stats;
 };
 
+// Takes a job's volume one x slab at a time, x = 0, 1, ... in order: slab x of the grid as a
+// BitVolume of dims (1, ny, nz), valid during the call only. An error stops the job.
+using SlabSink = std::function<Status(uint32_t x, const BitVolume& slab)>;
+
 // One per-axis rendering engine. Implementations: GlSliceBackend (gpu/gl/gl_slice_backend.h) and
 // CpuSliceBackend (gpu/cpu/cpu_slice_backend.h). Not thread-safe: one job at a time per instance.
 class SliceBackend;
@@ -101,10 +106,21 @@ class Voxelizer {
   StatusOr<VoxelizeResult> Voxelize(const Mesh& mesh, const Grid& grid,
                                     const VoxelizeOptions& options,
                                     const CancelToken& cancel) const;
+  // The same job, its volume handed to `sink` slab by slab instead of returned. With a backend
+  // that renders the whole solid (the CPU sweep) and Mode::kSolid, slabs leave as they are made
+  // and no volume of the grid is held; otherwise the volume is made first. The sink's error,
+  // if any, is the job's.
+  StatusOr<VoxelizeStats> VoxelizeSlabs(const Mesh& mesh, const Grid& grid,
+                                        const VoxelizeOptions& options, const CancelToken& cancel,
+                                        const SlabSink& sink) const;
   SliceBackend& backend() const { return *backend_; }
 
  private:
   struct Workspace;
+  // Voxelize into *volume_out, or, when `slabs` is set, hand the slabs to it.
+  StatusOr<VoxelizeStats> Run(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options,
+                              const CancelToken& cancel, BitVolume* volume_out,
+                              const SlabSink* slabs) const;
   std::unique_ptr<SliceBackend> backend_;
   std::unique_ptr<Workspace> workspace_;  // per-axis volumes reused across jobs
 };

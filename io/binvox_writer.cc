@@ -53,8 +53,19 @@ class RunWriter {
   std::vector<uint8_t> buffer_;
 };
 
-Status WriteFile(const std::string& path, const BitVolume& volume, const Grid& grid) {
-  ASSIGN_OR_RETURN(AtomicFile file, AtomicFile::Create(path));
+Status CheckGrid(const Grid& grid) {
+  const glm::uvec3 d = grid.dims;
+  if (d.x != d.y || d.y != d.z)
+    return InvalidArgument("binvox needs a cubic grid (nx == ny == nz), got " +
+                           std::to_string(d.x) + "x" + std::to_string(d.y) + "x" +
+                           std::to_string(d.z) + "; fit the grid with cubic = true");
+  if (d.x == 0) return InvalidArgument("binvox: the grid is empty");
+  if (!(grid.voxel_size > 0.0) || !std::isfinite(grid.voxel_size))
+    return InvalidArgument("binvox: voxel size must be positive and finite");
+  return Status::Ok();
+}
+
+Status WriteHeader(const Grid& grid, AtomicFile& file) {
   const uint32_t d = grid.dims.x;
   char header[256];
   const int n = std::snprintf(header, sizeof header,
@@ -64,6 +75,12 @@ Status WriteFile(const std::string& path, const BitVolume& volume, const Grid& g
                               double(d) * grid.voxel_size);
   if (n <= 0 || size_t(n) >= sizeof header) return Internal("binvox: header does not fit");
   file.Write(header, size_t(n));
+  return Status::Ok();
+}
+
+Status WriteFile(const std::string& path, const BitVolume& volume, const Grid& grid) {
+  ASSIGN_OR_RETURN(AtomicFile file, AtomicFile::Create(path));
+  RETURN_IF_ERROR(WriteHeader(grid, file));
   RunWriter runs(file);
   volume.ForEachRun([&runs](bool value, uint64_t length) { runs.Add(value, length); });
   runs.Flush();
@@ -205,16 +222,52 @@ StatusOr<std::pair<BitVolume, Grid>> ParseBinvox(std::string_view bytes) {
 }  // namespace
 
 Status WriteBinvox(const std::string& path, const BitVolume& volume, const Grid& grid) {
-  const glm::uvec3 d = grid.dims;
-  if (d.x != d.y || d.y != d.z)
-    return InvalidArgument("binvox needs a cubic grid (nx == ny == nz), got " +
-                           std::to_string(d.x) + "x" + std::to_string(d.y) + "x" +
-                           std::to_string(d.z) + "; fit the grid with cubic = true");
-  if (d.x == 0) return InvalidArgument("binvox: the grid is empty");
-  if (volume.dims() != d) return InvalidArgument("binvox: volume dims differ from grid dims");
-  if (!(grid.voxel_size > 0.0) || !std::isfinite(grid.voxel_size))
-    return InvalidArgument("binvox: voxel size must be positive and finite");
+  RETURN_IF_ERROR(CheckGrid(grid));
+  if (volume.dims() != grid.dims) return InvalidArgument("binvox: volume dims differ from grid dims");
   return WriteFile(path, volume, grid);
+}
+
+struct BinvoxStreamWriter::State {
+  State(AtomicFile f, const Grid& g)
+      : file(std::move(f)), grid(g), runs(file),
+        tracker([this](bool value, uint64_t length) { runs.Add(value, length); }) {}
+  AtomicFile file;
+  Grid grid;
+  RunWriter runs;
+  RunTracker tracker;
+  uint32_t next_x = 0;
+};
+
+BinvoxStreamWriter::BinvoxStreamWriter(std::unique_ptr<State> state) : state_(std::move(state)) {}
+BinvoxStreamWriter::BinvoxStreamWriter(BinvoxStreamWriter&&) noexcept = default;
+BinvoxStreamWriter& BinvoxStreamWriter::operator=(BinvoxStreamWriter&&) noexcept = default;
+BinvoxStreamWriter::~BinvoxStreamWriter() = default;
+
+StatusOr<BinvoxStreamWriter> BinvoxStreamWriter::Create(const std::string& path, const Grid& grid) {
+  RETURN_IF_ERROR(CheckGrid(grid));
+  ASSIGN_OR_RETURN(AtomicFile file, AtomicFile::Create(path));
+  auto state = std::make_unique<State>(std::move(file), grid);
+  RETURN_IF_ERROR(WriteHeader(grid, state->file));
+  return BinvoxStreamWriter(std::move(state));
+}
+
+Status BinvoxStreamWriter::AddSlab(const BitVolume& slab) {
+  const glm::uvec3 d = state_->grid.dims;
+  if (slab.dims() != glm::uvec3(1, d.y, d.z))
+    return InvalidArgument("binvox: a slab must be 1x" + std::to_string(d.y) + "x" + std::to_string(d.z));
+  if (state_->next_x >= d.x) return InvalidArgument("binvox: more slabs than the grid has");
+  for (uint32_t z = 0; z < d.z; ++z) state_->tracker.AddRow(slab.Row(0, z), d.y);
+  ++state_->next_x;
+  return Status::Ok();
+}
+
+Status BinvoxStreamWriter::Finish() {
+  if (state_->next_x != state_->grid.dims.x)
+    return InvalidArgument("binvox: " + std::to_string(state_->next_x) + " of " +
+                           std::to_string(state_->grid.dims.x) + " slabs written");
+  state_->tracker.Finish();
+  state_->runs.Flush();
+  return state_->file.Commit();
 }
 
 StatusOr<std::pair<BitVolume, Grid>> ReadBinvox(const std::string& path) {

@@ -10,6 +10,7 @@
 #include "common/grid.h"
 #include "common/json_dump.h"
 #include "gpu/backend_factory.h"
+#include "io/binvox_writer.h"
 #include "io/mesh_loading.h"
 
 namespace voxel::client {
@@ -27,6 +28,7 @@ struct FileVoxelizer::Voxelized {
   std::string where;   // backend, or server and job id
   std::string upload;  // remote: bytes and quantization
   std::vector<std::pair<std::string, double>> stage_ms;  // in the order they happened
+  bool written = false;  // the outputs were written while voxelizing (streamed binvox)
 };
 
 namespace {
@@ -45,6 +47,20 @@ std::string FormatMs(double ms) {
   char text[32];
   std::snprintf(text, sizeof text, "%.0f", ms);
   return text;
+}
+
+void MakeParentFolder(const std::string& path) {
+  std::error_code ec;
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+}
+
+// binvox is written a slab at a time as the engine makes them, without the volume; the other
+// formats need the whole volume (x fastest, or models of 256^3).
+bool StreamsEveryOutput(const PlannedFile& file) {
+  for (const PlannedOutput& output : file.outputs)
+    if (output.format != io::VolumeFormat::kBinvox) return false;
+  return !file.outputs.empty();
 }
 
 }  // namespace
@@ -79,10 +95,33 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunLocal(const PlannedFile& fi
   ASSIGN_OR_RETURN(const gpu::Voxelizer* engine, EngineFor(worker));
   stage("voxelize", -1.0);
   gpu::CancelToken never;
-  StatusOr<gpu::VoxelizeResult> result = engine->Voxelize(mesh, out.grid, options_.job.engine, never);
-  if (!result.ok()) return result.status();
-  const gpu::VoxelizeStats& s = result->stats;
-  out.volume = std::move(result->volume);
+  gpu::VoxelizeStats s;
+  double write_ms = 0.0;
+  if (StreamsEveryOutput(file)) {
+    std::vector<io::BinvoxStreamWriter> writers;
+    for (const PlannedOutput& output : file.outputs) {
+      MakeParentFolder(output.path);
+      ASSIGN_OR_RETURN(io::BinvoxStreamWriter writer, io::BinvoxStreamWriter::Create(output.path, out.grid));
+      writers.push_back(std::move(writer));
+    }
+    ASSIGN_OR_RETURN(s, engine->VoxelizeSlabs(mesh, out.grid, options_.job.engine, never,
+                                              [&](uint32_t, const BitVolume& slab) {
+                                                const Clock::time_point w = Clock::now();
+                                                for (io::BinvoxStreamWriter& writer : writers)
+                                                  RETURN_IF_ERROR(writer.AddSlab(slab));
+                                                write_ms += MsSince(w);
+                                                return Status::Ok();
+                                              }));
+    const Clock::time_point w = Clock::now();
+    for (io::BinvoxStreamWriter& writer : writers) RETURN_IF_ERROR(writer.Finish());
+    write_ms += MsSince(w);
+    out.written = true;
+  } else {
+    StatusOr<gpu::VoxelizeResult> result = engine->Voxelize(mesh, out.grid, options_.job.engine, never);
+    if (!result.ok()) return result.status();
+    s = result->stats;
+    out.volume = std::move(result->volume);
+  }
   out.triangles = s.triangles_in;
   out.dropped = s.triangles_dropped;
   out.groups = s.groups;
@@ -93,6 +132,7 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunLocal(const PlannedFile& fi
   out.where = s.backend;
   // The engine's own "total" is the voxelize stage here; "total" is the whole file's.
   for (const auto& [name, ms] : s.stage_ms) out.stage_ms.emplace_back(name == "total" ? "voxelize" : name, ms);
+  if (out.written) out.stage_ms.emplace_back("write", write_ms);  // within voxelize
   return out;
 }
 
@@ -180,19 +220,19 @@ FileResult FileVoxelizer::Run(const PlannedFile& file, unsigned worker, const St
   }
   Voxelized& v = done.value();
 
-  stage("write", -1.0);
-  const Clock::time_point t = Clock::now();
-  for (const PlannedOutput& output : file.outputs) {
-    std::error_code ec;
-    const std::filesystem::path parent = std::filesystem::path(output.path).parent_path();
-    if (!parent.empty()) std::filesystem::create_directories(parent, ec);
-    result.status = io::WriteVolume(output.path, output.format, v.volume, v.grid);
-    if (!result.status.ok()) {
-      result.summary = result.status.ToString();
-      return result;
+  if (!v.written) {
+    stage("write", -1.0);
+    const Clock::time_point t = Clock::now();
+    for (const PlannedOutput& output : file.outputs) {
+      MakeParentFolder(output.path);
+      result.status = io::WriteVolume(output.path, output.format, v.volume, v.grid);
+      if (!result.status.ok()) {
+        result.summary = result.status.ToString();
+        return result;
+      }
     }
+    v.stage_ms.emplace_back("write", MsSince(t));
   }
-  v.stage_ms.emplace_back("write", MsSince(t));
   const double total_ms = MsSince(start);
 
   std::string outputs;

@@ -180,7 +180,7 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutp
 }
 
 Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, bool leak_aware,
-                                    BitVolume* solid, glm::uvec3 at,
+                                    const SolidRowSink& rows, bool ordered,
                                     std::array<uint32_t, 3>* draws,
                                     std::map<std::string, double>* stage_ms,
                                     const CancelToken& cancel) {
@@ -195,12 +195,9 @@ Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, bool leak_a
   SweepSpec spec;
   spec.axes = axes;
   spec.leak_aware = leak_aware;
+  spec.ordered = ordered;
   SweepTimes times;
-  const size_t words = (size_t(grid_.dims.y) + 63) / 64;
-  const SolidRowSink into_volume = [solid, at, words](uint32_t x, uint32_t z, const uint64_t* bits) {
-    solid->OrRowAt(at.x + x, at.z + z, at.y, bits, words);
-  };
-  RETURN_IF_ERROR(SweepSolid(input, spec, cancel, sweep_workspace_.get(), into_volume, &times));
+  RETURN_IF_ERROR(SweepSolid(input, spec, cancel, sweep_workspace_.get(), rows, &times));
   for (int axis = 0; axis < 3; ++axis)
     if (axes[axis]) (*draws)[axis] += uint32_t(plan_->passes.size());
   // The stages keep the pass-by-pass names: drawing is collecting the crossings, and resolving

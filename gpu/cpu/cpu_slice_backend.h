@@ -35,8 +35,8 @@ class CpuSliceBackend final : public SliceBackend {
   Status RenderSurface(BitVolume* surface, const CancelToken& cancel) override;
   // The crossing sweep (crossing_sweep.h), unless turned off to drive RenderPass per pass.
   bool RendersWholeSolid() const override { return sweep_; }
-  Status RenderSolid(const std::array<bool, 3>& axes, bool leak_aware, BitVolume* solid,
-                     glm::uvec3 at, std::array<uint32_t, 3>* draws,
+  Status RenderSolid(const std::array<bool, 3>& axes, bool leak_aware, const SolidRowSink& rows,
+                     bool ordered, std::array<uint32_t, 3>* draws,
                      std::map<std::string, double>* stage_ms, const CancelToken& cancel) override;
   // false: the engine drives RenderPass pass by pass (the GL backend's path), for comparison.
   void set_sweep(bool sweep) { sweep_ = sweep; }

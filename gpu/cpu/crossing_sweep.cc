@@ -4,7 +4,9 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
+#include <mutex>
 
 #include "common/huge_page_allocator.h"
 #include "gpu/cpu/column_raster.h"
@@ -410,7 +412,14 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   for (uint32_t z = 0; z < d.z; ++z)
     for (size_t w = 0; w < rw; ++w) x_leak_rows[z] |= x_leak[size_t(z) * rw + w] != 0;
   const int signals = split_open ? 3 : 1;
-  ParallelForChunks(d.x, in.threads, 4, [&](size_t, size_t xb, size_t xe) {
+  // Unordered: each thread sweeps a contiguous range of slabs. Ordered: thread t of T takes the
+  // slabs x with x % T == t (all threads advance the X state through every slab) and hands its
+  // slab on when the one before it has been.
+  const unsigned workers = spec.ordered ? unsigned(std::max<size_t>(1, std::min<size_t>(in.threads, d.x))) : 0;
+  std::mutex turn_mutex;
+  std::condition_variable turn_changed;
+  uint32_t next_slab = 0;  // ordered: the slab whose rows go to the sink next
+  auto sweep = [&](size_t worker, size_t xb, size_t xe) {
     SlabPlanes slab(d.z, rw);
     std::array<std::vector<uint64_t>, 3> x_state;  // X signals at the current slab
     for (int s = 0; s < signals; ++s) x_state[s].assign(size_t(d.z) * rw, 0);
@@ -423,17 +432,20 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
       }
     };
     if (spec.axes[0])
-      for (uint32_t x = 0; x < xb; ++x) apply_x(x);
+      for (uint32_t x = 0; x < xb; ++x) apply_x(x);  // the X state at this thread's first slab
     ColumnResolver y_resolver(plan, tables, 1, d.y, split_open);
     ColumnResolver z_resolver(plan, tables, 2, d.z, split_open);
     const std::vector<uint64_t> zeros(rw, 0);
-    std::vector<uint64_t> out_row(rw);
+    std::vector<uint64_t> out_rows(size_t(d.z) * rw);
     for (uint32_t x = uint32_t(xb); x < xe; ++x) {
       if ((x & 15) == 0 && !cancel.Check().ok()) {
+        std::lock_guard<std::mutex> lock(turn_mutex);
         cancelled = true;
+        turn_changed.notify_all();
         return;
       }
       if (spec.axes[0]) apply_x(x);
+      if (workers > 0 && x % workers != worker) continue;
       if (spec.axes[1]) {
         const Crossing* c = axes[1].crossings.data();
         for (uint32_t z = 0; z < d.z; ++z) {
@@ -480,7 +492,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
       }
       const int only = spec.axes[0] ? 0 : spec.axes[1] ? 1 : 2;
       for (uint32_t z = 0; z < d.z; ++z) {
-        uint64_t* o = out_row.data();
+        uint64_t* o = &out_rows[size_t(z) * rw];
         const uint64_t* s[3] = {spec.axes[0] ? &x_state[0][size_t(z) * rw] : zeros.data(),
                                 slab.Row(1, 0, z), slab.Row(2, 0, z)};
         const bool leaks = split_open && (x_leak_rows[z] || slab.y_leak_rows[z] || slab.z_leaks);
@@ -506,7 +518,17 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
           }
         }
         o[rw - 1] &= last_mask;
-        sink(x, z, o);
+      }
+      if (workers > 0) {
+        std::unique_lock<std::mutex> lock(turn_mutex);
+        turn_changed.wait(lock, [&] { return next_slab == x || cancelled; });
+        if (cancelled) return;
+      }
+      for (uint32_t z = 0; z < d.z; ++z) sink(x, z, &out_rows[size_t(z) * rw]);
+      if (workers > 0) {
+        std::lock_guard<std::mutex> lock(turn_mutex);
+        next_slab = x + 1;
+        turn_changed.notify_all();
       }
       // Back to all zero for the next slab.
       for (int s = 0; s < signals; ++s) {
@@ -520,7 +542,12 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
       }
       if (slab.z_leaks) std::fill(slab.z_leak_bits.begin(), slab.z_leak_bits.end(), 0);
     }
-  });
+  };
+  if (workers > 0) {
+    ParallelForChunks(workers, workers, 1, [&](size_t t, size_t, size_t) { sweep(t, 0, d.x); });
+  } else {
+    ParallelForChunks(d.x, in.threads, 4, [&](size_t, size_t xb, size_t xe) { sweep(0, xb, xe); });
+  }
   if (cancelled) return cancel.Check();
   times->sweep_ms = MsSince(sweep_start);
   return Status::Ok();

@@ -21,6 +21,7 @@
 #include "common/status.h"
 #include "gpu/mesh_prep.h"
 #include "gpu/pass_plan.h"
+#include "gpu/slice_backend.h"
 
 namespace voxel::gpu {
 
@@ -29,6 +30,9 @@ class CancelToken;
 struct SweepSpec {
   std::array<bool, 3> axes{true, true, true};  // axes drawn; one alone is taken as the result
   bool leak_aware = true;                      // with all three axes: gpu/vote.h's leak-aware vote
+  // Rows reach the sink in order (x ascending, then z) and one at a time, for streaming;
+  // otherwise in any order from several threads.
+  bool ordered = false;
 };
 
 struct SweepInput {
@@ -63,12 +67,8 @@ class SweepWorkspace {
   std::unique_ptr<Buffers> buffers;
 };
 
-// Takes each finished row of the voted solid: row (x, z) of the grid, its y bits in
-// ceil(ny / 64) words (padding bits zero). Called on the sweep's threads: every row once, the
-// rows of one x from one thread, different x concurrently.
-using SolidRowSink = std::function<void(uint32_t x, uint32_t z, const uint64_t* bits)>;
-
-// Hands every row of the voted solid to `sink`. CANCELLED or DEADLINE_EXCEEDED from the token,
+// Hands every row of the voted solid to `sink` (slice_backend.h), on the sweep's threads:
+// different x concurrently unless SweepSpec::ordered. CANCELLED or DEADLINE_EXCEEDED from the token,
 // checked between axes and slab chunks.
 Status SweepSolid(const SweepInput& input, const SweepSpec& spec, const CancelToken& cancel,
                   SweepWorkspace* workspace, const SolidRowSink& sink, SweepTimes* times);

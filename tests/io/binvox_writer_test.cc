@@ -158,6 +158,50 @@ TEST(BinvoxTest, LongRunsAreSplitAt255) {
   std::remove(path.c_str());
 }
 
+// A slab at a time gives the same bytes as the whole volume, across word and run boundaries.
+TEST(BinvoxTest, StreamedSlabsWriteTheSameBytesAsTheVolume) {
+  for (const uint32_t d : {1u, 5u, 64u, 70u}) {
+    const Grid grid = CubeGrid(d, {0.5, -2.0, 1.0}, 0.25);
+    BitVolume volume(grid.dims);
+    uint32_t seed = d;
+    for (uint32_t x = 0; x < d; ++x)
+      for (uint32_t z = 0; z < d; ++z)
+        for (uint32_t y = 0; y < d; ++y) {
+          seed = seed * 1103515245u + 12345u;
+          // Long runs broken now and then, so that runs span rows and slabs.
+          if ((seed >> 16) % 97 < 3 || (x + y / 16 + z) % 7 < 3) volume.Set(x, y, z);
+        }
+    const std::string whole = TempPath("whole.binvox"), streamed = TempPath("streamed.binvox");
+    ASSERT_TRUE(io::WriteBinvox(whole, volume, grid).ok());
+    StatusOr<io::BinvoxStreamWriter> writer = io::BinvoxStreamWriter::Create(streamed, grid);
+    ASSERT_TRUE(writer.ok()) << writer.status().ToString();
+    EXPECT_FALSE(ReadAll(streamed).size()) << "nothing under the final name before Finish";
+    for (uint32_t x = 0; x < d; ++x) {
+      BitVolume slab(glm::uvec3(1, d, d));
+      std::copy(volume.Row(x, 0), volume.Row(x, 0) + size_t(d) * volume.row_words(), slab.data());
+      ASSERT_TRUE(writer->AddSlab(slab).ok());
+    }
+    ASSERT_TRUE(writer->Finish().ok());
+    EXPECT_EQ(ReadAll(streamed), ReadAll(whole)) << "d = " << d;
+    std::remove(whole.c_str());
+    std::remove(streamed.c_str());
+  }
+}
+
+TEST(BinvoxTest, StreamedSlabsOfTheWrongShapeOrCountAreRefused) {
+  const Grid grid = CubeGrid(4, {0, 0, 0}, 1.0);
+  const std::string path = TempPath("refused.binvox");
+  StatusOr<io::BinvoxStreamWriter> writer = io::BinvoxStreamWriter::Create(path, grid);
+  ASSERT_TRUE(writer.ok());
+  EXPECT_EQ(writer->AddSlab(BitVolume(glm::uvec3(1, 4, 3))).code(), StatusCode::kInvalidArgument);
+  for (int x = 0; x < 3; ++x) ASSERT_TRUE(writer->AddSlab(BitVolume(glm::uvec3(1, 4, 4))).ok());
+  EXPECT_EQ(writer->Finish().code(), StatusCode::kInvalidArgument) << "a slab is missing";
+  EXPECT_FALSE(std::ifstream(path).good()) << "an unfinished file is not left behind";
+  Grid flat = grid;
+  flat.dims = glm::uvec3(4, 4, 2);
+  EXPECT_EQ(io::BinvoxStreamWriter::Create(path, flat).status().code(), StatusCode::kInvalidArgument);
+}
+
 TEST(BinvoxTest, NonCubicGridIsRefused) {
   Grid grid = CubeGrid(4, {0, 0, 0}, 1.0);
   grid.dims = {4, 4, 5};

@@ -165,6 +165,51 @@ TEST(CrossingSweepTest, CroppedToTheMeshEqualsTheWholeGridInsideTheMeshBox) {
   }
 }
 
+// VoxelizeSlabs hands on the same volume as Voxelize, slab by slab in order: streamed from the
+// sweep for solid jobs, from the made volume otherwise (surface modes, the pass-by-pass path).
+TEST(CrossingSweepTest, SlabsInOrderAreTheVolume) {
+  StatusOr<Mesh> mesh = io::LoadMesh(std::string(VOXEL_TEST_DATA) + "/spider.obj");
+  ASSERT_TRUE(mesh.ok());
+  GridOptions grid_options;
+  grid_options.resolution = 45;
+  grid_options.cubic = true;  // a window inside the grid: empty slabs before and after it
+  StatusOr<Grid> grid = FitGrid(TriangleBounds(*mesh), grid_options);
+  ASSERT_TRUE(grid.ok());
+  for (const bool sweep : {true, false})
+    for (const Variant& v : Variants()) {
+      auto backend = std::make_unique<CpuSliceBackend>(2);
+      backend->set_sweep(sweep);
+      Voxelizer voxelizer(std::move(backend));
+      StatusOr<VoxelizeResult> whole = voxelizer.Voxelize(*mesh, *grid, v.options, CancelToken());
+      ASSERT_TRUE(whole.ok());
+      BitVolume assembled(grid->dims);
+      uint32_t next = 0;
+      StatusOr<VoxelizeStats> stats = voxelizer.VoxelizeSlabs(
+          *mesh, *grid, v.options, CancelToken(), [&](uint32_t x, const BitVolume& slab) {
+            EXPECT_EQ(x, next++) << "in order";
+            EXPECT_EQ(slab.dims(), glm::uvec3(1, grid->dims.y, grid->dims.z));
+            assembled.OrAt(slab, glm::uvec3(x, 0, 0));
+            return Status::Ok();
+          });
+      ASSERT_TRUE(stats.ok()) << stats.status().ToString();
+      EXPECT_EQ(next, grid->dims.x);
+      EXPECT_EQ(assembled, whole->volume) << v.name << (sweep ? ", sweep" : ", pass by pass");
+      EXPECT_EQ(stats->solid_voxels, whole->volume.Count());
+    }
+}
+
+TEST(CrossingSweepTest, ASlabSinkErrorStopsTheJob) {
+  const Mesh sphere = MakeIcosphere({0, 0, 0}, 1.0, 3);
+  Voxelizer voxelizer(std::make_unique<CpuSliceBackend>(2));
+  int calls = 0;
+  StatusOr<VoxelizeStats> stats = voxelizer.VoxelizeSlabs(
+      sphere, testing::FitOrDie(sphere, 40), VoxelizeOptions(), CancelToken(),
+      [&](uint32_t x, const BitVolume&) { return ++calls, x == 7 ? Internal("disk full") : Status::Ok(); });
+  ASSERT_FALSE(stats.ok());
+  EXPECT_EQ(stats.status().message(), "disk full");
+  EXPECT_EQ(calls, 8) << "no slab after the failing one";
+}
+
 TEST(CrossingSweepTest, CancelledJobStops) {
   const Mesh sphere = MakeIcosphere({0, 0, 0}, 1.0, 4);
   auto backend = std::make_unique<CpuSliceBackend>(1);
