@@ -152,7 +152,7 @@ class ColumnResolver {
       const bool front = c->group_front & 1;
       const uint32_t pass = tables_.pass_of_group[g];
       const bool open = plan_.passes[pass].open;
-      const uint8_t slot = SlotOf(pass, open && split_open_);
+      const uint32_t slot = SlotOf(pass, open && split_open_);
       if (slots_[slot].split) {
         (front ? slots_[slot].total_exits : slots_[slot].total_entries) ^= 1;
         if (c->k0 < n_) events_.push_back({c->k0, slot, uint8_t(front ? 1 : 2)});
@@ -193,15 +193,15 @@ class ColumnResolver {
   };
   struct Event {
     uint32_t k;
-    uint8_t slot;
+    uint32_t slot;
     uint8_t kind;  // 0 parity, 1 exit, 2 entry
   };
 
-  uint8_t SlotOf(uint32_t pass, bool split) {
+  uint32_t SlotOf(uint32_t pass, bool split) {
     for (size_t s = 0; s < slots_.size(); ++s)
-      if (slots_[s].pass == pass) return uint8_t(s);
+      if (slots_[s].pass == pass) return uint32_t(s);
     slots_.push_back(Slot{pass, split});
-    return uint8_t(slots_.size() - 1);
+    return uint32_t(slots_.size() - 1);
   }
 
   void Apply(const Event& e) {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include <glm/vec2.hpp>
 #include <gtest/gtest.h>
 
 #include "gpu/cpu/cpu_slice_backend.h"
@@ -97,6 +98,24 @@ TEST(CrossingSweepTest, AnalyticShapesAreTheSameAsPassByPass) {
   AppendMesh(scene, MakeUvSphere({17.0, 17.0, 4.0}, 3.0, 16, 8));
   ExpectSameVoxels("scene 24^3", scene, UnitGrid({24, 21, 19}));
   ExpectSameVoxels("scene cut", scene, UnitGrid({13, 70, 9}));
+}
+
+// More passes cross one column than a byte can count: 300 open quads stacked along z, each its
+// own group and pass, plus closed boxes nested around them (one pass each too).
+TEST(CrossingSweepTest, HundredsOfPassesInOneColumn) {
+  Mesh scene;
+  for (int i = 0; i < 300; ++i) {
+    const double z = 2.3 + i;
+    const uint32_t base = uint32_t(scene.positions.size());
+    for (const glm::dvec2 c : {glm::dvec2(1.2, 1.4), glm::dvec2(6.7, 1.1), glm::dvec2(6.9, 6.6),
+                               glm::dvec2(1.1, 6.8)})
+      scene.positions.push_back(glm::vec3(c.x, c.y + 0.01 * (i % 7), z));
+    scene.triangles.push_back({base, base + 1, base + 2});
+    scene.triangles.push_back({base, base + 2, base + 3});
+  }
+  for (int i = 0; i < 3; ++i)
+    AppendMesh(scene, MakeBox({0.6 - 0.1 * i, 0.6 - 0.1 * i, 1.1 + i}, {7.4 + 0.1 * i, 7.4 + 0.1 * i, 303.7 - i}));
+  ExpectSameVoxels("300 stacked quads", scene, UnitGrid({8, 8, 306}));
 }
 
 TEST(CrossingSweepTest, BundledMeshesAreTheSameAsPassByPass) {
