@@ -11,6 +11,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <string_view>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -409,7 +410,8 @@ TEST(ServerConfigTest, UsageListsEveryFlagWithItsDefault) {
     EXPECT_NE(usage.find(text), std::string::npos) << text << "\n" << usage;
 }
 
-// The real binary, with a clean environment (no VOXELIZER_* from the test's own).
+// The real binary, with the test's environment less any VOXELIZER_* (the sanitizers' options,
+// suppressions included, must reach it).
 class ServerBinary {
  public:
   // Starts voxelizer-server with `args`, its stdout and stderr going to files in `dir`.
@@ -418,15 +420,17 @@ class ServerBinary {
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
-    char path[] = "PATH=/usr/bin:/bin";
-    char* envp[] = {path, nullptr};
+    std::vector<char*> envp;
+    for (char** e = environ; *e != nullptr; ++e)
+      if (std::string_view(*e).rfind("VOXELIZER_", 0) != 0) envp.push_back(*e);
+    envp.push_back(nullptr);
     posix_spawn_file_actions_t files;
     posix_spawn_file_actions_init(&files);
     posix_spawn_file_actions_addopen(&files, 1, (dir.path() + "/stdout").c_str(),
                                      O_WRONLY | O_CREAT | O_TRUNC, 0644);
     posix_spawn_file_actions_addopen(&files, 2, (dir.path() + "/stderr").c_str(),
                                      O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (posix_spawn(&pid_, argv[0], &files, nullptr, argv.data(), envp) != 0) pid_ = -1;
+    if (posix_spawn(&pid_, argv[0], &files, nullptr, argv.data(), envp.data()) != 0) pid_ = -1;
     posix_spawn_file_actions_destroy(&files);
   }
   ~ServerBinary() {
