@@ -238,6 +238,9 @@ TEST(VoxelizeServiceTest, DeadlineWhileQueuedEndsTheCallAndTheJobNeverRuns) {
 
   StatusOr<client::RemoteResult> late = t.client->Voxelize(sphere, Resolution(16), 300ms);
   EXPECT_EQ(late.status().code(), StatusCode::kDeadlineExceeded) << late.status().ToString();
+  // The server's deadline runs from when the call reached it, a little after the client's: let
+  // it pass too before the worker is freed (a clean-clone run once freed it just before).
+  std::this_thread::sleep_for(200ms);
   gate->Open();
   running->Join();
   ASSERT_TRUE(running->result->ok()) << running->result->status().ToString();
