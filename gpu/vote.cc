@@ -6,8 +6,6 @@
 namespace voxel::gpu {
 namespace {
 
-uint64_t Majority(uint64_t a, uint64_t b, uint64_t c) { return (a & b) | (a & c) | (b & c); }
-
 // Bits over y of row (x, z) of a column mask of `axis` (MakeColumnMask layout).
 void ExpandColumnRow(const BitVolume& mask, int axis, uint32_t x, uint32_t z, size_t row_words,
                      uint64_t last_mask, uint64_t* out) {
@@ -124,22 +122,11 @@ void VoteLeakAware(const std::array<AxisVotes, 3>& axes, BitVolume* out) {
       }
       uint64_t* o = out->Row(x, z);
       for (size_t w = 0; w < rw; ++w) {
-        uint64_t known[3], f[3], h[3];
-        for (int a = 0; a < 3; ++a) {
-          known[a] = s[a][w] | ~leak[a][w];
-          f[a] = s[a][w] | (~known[a] & full[a][w]);       // counts 1
-          h[a] = ~known[a] & ~full[a][w] & half[a][w];      // counts 1/2
-        }
-        const uint64_t two_known = Majority(known[0], known[1], known[2]);
-        const uint64_t all_known = known[0] & known[1] & known[2];
-        const uint64_t two_solid = Majority(s[0][w], s[1][w], s[2][w]);
-        const uint64_t any_solid = s[0][w] | s[1][w] | s[2][w];
-        const uint64_t by_known = two_solid | (any_solid & ~all_known);
-        // Mean of the three values >= 1/2: two ones, a one and a half, or three halves.
-        const uint64_t by_estimate = Majority(f[0], f[1], f[2]) |
-                                     ((f[0] | f[1] | f[2]) & (h[0] | h[1] | h[2])) |
-                                     (h[0] & h[1] & h[2]);
-        o[w] = (two_known & by_known) | (~two_known & by_estimate);
+        const uint64_t sw[3] = {s[0][w], s[1][w], s[2][w]};
+        const uint64_t lw[3] = {leak[0][w], leak[1][w], leak[2][w]};
+        const uint64_t fw[3] = {full[0][w], full[1][w], full[2][w]};
+        const uint64_t hw[3] = {half[0][w], half[1][w], half[2][w]};
+        o[w] = LeakAwareVoteWord(sw, lw, fw, hw);
       }
       o[rw - 1] &= last_mask;
     }

@@ -37,6 +37,29 @@ void AccumulateOpenPass(int axis, const BitVolume& exits, const BitVolume& entri
 // Plain: solid where at least 2 of the 3 axes' `solid` say so.
 void VotePlain(const std::array<AxisVotes, 3>& axes, BitVolume* out);
 
+// 2 of 3, bit by bit.
+inline uint64_t Majority(uint64_t a, uint64_t b, uint64_t c) { return (a & b) | (a & c) | (b & c); }
+
+// The leak-aware vote below for 64 voxels: per axis its solid, leak, full and half bits.
+inline uint64_t LeakAwareVoteWord(const uint64_t solid[3], const uint64_t leak[3],
+                                  const uint64_t full[3], const uint64_t half[3]) {
+  uint64_t known[3], f[3], h[3];
+  for (int a = 0; a < 3; ++a) {
+    known[a] = solid[a] | ~leak[a];
+    f[a] = solid[a] | (~known[a] & full[a]);  // counts 1
+    h[a] = ~known[a] & ~full[a] & half[a];    // counts 1/2
+  }
+  const uint64_t two_known = Majority(known[0], known[1], known[2]);
+  const uint64_t all_known = known[0] & known[1] & known[2];
+  const uint64_t two_solid = Majority(solid[0], solid[1], solid[2]);
+  const uint64_t any_solid = solid[0] | solid[1] | solid[2];
+  const uint64_t by_known = two_solid | (any_solid & ~all_known);
+  // Mean of the three values >= 1/2: two ones, a one and a half, or three halves.
+  const uint64_t by_estimate = Majority(f[0], f[1], f[2]) |
+                               ((f[0] | f[1] | f[2]) & (h[0] | h[1] | h[2])) | (h[0] & h[1] & h[2]);
+  return (two_known & by_known) | (~two_known & by_estimate);
+}
+
 // Leak-aware: an axis is unknown at a voxel when it is not solid there and its column leaked.
 // With 2 or 3 axes known, solid when at least half of them say so (2 of 3, 1 of 2). With at most
 // one known, the axes' winding estimates decide (known solid 1, known empty 0, unknown: its

@@ -149,9 +149,10 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
     }
   };
   const size_t row_words = (size_t(job_grid.dims.y) + 63) / 64;
+  const glm::uvec3 at = in_place ? window.lo : glm::uvec3(0);  // of the window in `volume`
   const SolidRowSink row_sink = [&](uint32_t x, uint32_t z, const uint64_t* bits) {
     if (!streamed) {
-      volume.OrRowAt(window.lo.x + x, window.lo.z + z, window.lo.y, bits, row_words);
+      volume.OrRowAt(at.x + x, at.z + z, at.y, bits, row_words);
       return;
     }
     if (!slab_status.ok()) return;
@@ -180,16 +181,8 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
     if (backend_->RendersWholeSolid()) {
       std::array<bool, 3> drawn{false, false, false};
       for (int axis : axes) drawn[axis] = true;
-      if (in_place) {
-        RETURN_IF_ERROR(backend_->RenderSolid(drawn, leak_aware, row_sink, streamed, &stats.passes,
-                                              &stats.stage_ms, cancel));
-      } else {
-        const SolidRowSink into_window = [&volume, row_words](uint32_t x, uint32_t z, const uint64_t* bits) {
-          volume.OrRowAt(x, z, 0, bits, row_words);
-        };
-        RETURN_IF_ERROR(backend_->RenderSolid(drawn, leak_aware, into_window, false, &stats.passes,
-                                              &stats.stage_ms, cancel));
-      }
+      RETURN_IF_ERROR(backend_->RenderSolid(drawn, leak_aware, row_sink, streamed, &stats.passes,
+                                            &stats.stage_ms, cancel));
     } else {
       std::array<AxisVotes, 3>& votes = workspace_->votes;
       BitVolume& exits = workspace_->exits;

@@ -3,9 +3,12 @@
 // on an edge) evaluated exactly. Shared by the CPU solid and leak computations.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 #include <glm/vec3.hpp>
+
+#include "common/bit_volume.h"
 
 namespace voxel::gpu {
 
@@ -23,6 +26,19 @@ struct ColumnHit {
 // with covered == false for columns on an edge the fill rule gave away (ties to account).
 template <typename Vec, typename Fn>
 void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn);
+
+// The first voxel a crossing toggles, clipped to [lo, hi]: voxel k toggles when its center
+// k + 0.5 lies at or beyond the crossing, so with the fill rule every axis counts a center on a
+// face as [min, max). hi means it toggles none.
+inline uint32_t FirstToggledVoxel(double depth, uint32_t lo, uint32_t hi) {
+  const double first = std::ceil(depth - 0.5);
+  return first <= lo ? lo : (first >= hi ? hi : uint32_t(first));
+}
+
+// ORs into *ties the voxels whose value hinges on a near-tie of this hit along `axis` (n voxels
+// deep): a coverage tie (center on an edge) its whole column, a depth within the hit's
+// tolerance of a voxel center that voxel. Thread-safe (atomic ORs). For tests.
+void MarkNearTies(int axis, const ColumnHit& hit, bool covered, uint32_t n, BitVolume* ties);
 
 }  // namespace voxel::gpu
 

@@ -18,11 +18,6 @@ void ToggleBit(uint64_t* words, uint64_t bit) {
                                                        std::memory_order_relaxed);
 }
 
-void SetBitAtomic(uint64_t* words, uint64_t bit) {
-  std::atomic_ref<uint64_t>(words[bit >> 6]).fetch_or(uint64_t(1) << (bit & 63),
-                                                      std::memory_order_relaxed);
-}
-
 // Bit index of voxel (x, y, z) in a BitVolume's word array.
 uint64_t VoxelBit(const BitVolume& v, uint32_t x, uint32_t y, uint32_t z) {
   return (uint64_t(x) * v.dims().z + z) * v.row_words() * 64 + y;
@@ -130,12 +125,7 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutp
         const glm::dvec3 p[3] = {positions_[tri[0]], positions_[tri[1]], positions_[tri[2]]};
         const int bits = precision_ == CpuPrecision::kExact ? kExactSubpixelBits : kGlSubpixelBits;
         RasterizeColumns(axis, p, bits, nu, nv, [&](const ColumnHit& hit, bool covered) {
-          if (tie_sink_ && hit.on_edge) {
-            for (uint32_t k = 0; k < n; ++k) {
-              const glm::uvec3 c = FromFrame(axis, hit.i, hit.j, k);
-              SetBitAtomic(tie_sink_->data(), VoxelBit(*tie_sink_, c.x, c.y, c.z));
-            }
-          }
+          if (tie_sink_) MarkNearTies(axis, hit, covered, n, tie_sink_);
           if (!covered) return;
           const bool to_entries = split && !hit.front;
           BitVolume* odd_columns = to_entries ? out.odd_entries : out.odd;
@@ -146,18 +136,7 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutp
             const uint32_t bit = axis == 1 ? c.z : c.y;
             ToggleBit(odd_columns->data(), uint64_t(row) * odd_columns->row_words() * 64 + bit);
           }
-          // Voxel k toggles when its center k + 0.5 lies at or beyond the crossing: with the
-          // fill rule above every axis then counts a center on a face as [min, max).
-          const double first = std::ceil(hit.depth - 0.5);
-          if (tie_sink_) {
-            const double nearest = std::floor(hit.depth) + 0.5;
-            const double k = nearest - 0.5;
-            if (std::abs(hit.depth - nearest) <= hit.depth_tolerance && k >= 0 && k < n) {
-              const glm::uvec3 c = FromFrame(axis, hit.i, hit.j, uint32_t(k));
-              SetBitAtomic(tie_sink_->data(), VoxelBit(*tie_sink_, c.x, c.y, c.z));
-            }
-          }
-          const uint32_t k0 = first <= lo ? lo : (first >= hi ? hi : uint32_t(first));
+          const uint32_t k0 = FirstToggledVoxel(hit.depth, lo, hi);
           if (k0 >= hi) return;
           const glm::uvec3 c0 = FromFrame(axis, hit.i, hit.j, k0);
           ToggleBit(diff.data(), VoxelBit(diff, c0.x, c0.y, c0.z));

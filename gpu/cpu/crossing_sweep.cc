@@ -12,6 +12,7 @@
 #include "gpu/cpu/column_raster.h"
 #include "gpu/grid_space.h"
 #include "gpu/parallel_for.h"
+#include "gpu/vote.h"
 #include "gpu/voxelizer.h"
 
 namespace voxel::gpu {
@@ -56,28 +57,6 @@ struct JobTables {
   std::vector<uint32_t> pass_of_group;
 };
 
-// Near-ties, marked as RenderPass marks them: a coverage tie its whole column, a depth tie its
-// voxel. Tests only.
-void MarkTies(int axis, const ColumnHit& hit, bool covered, uint32_t n, BitVolume* ties) {
-  const auto frame = AxisFrame(axis);
-  auto mark = [&](uint32_t k) {
-    glm::uvec3 c;
-    c[frame[0]] = hit.i;
-    c[frame[1]] = hit.j;
-    c[frame[2]] = k;
-    const uint64_t bit = (uint64_t(c.x) * ties->dims().z + c.z) * ties->row_words() * 64 + c.y;
-    std::atomic_ref<uint64_t>(ties->data()[bit >> 6])
-        .fetch_or(uint64_t(1) << (bit & 63), std::memory_order_relaxed);
-  };
-  if (hit.on_edge)
-    for (uint32_t k = 0; k < n; ++k) mark(k);
-  if (!covered) return;
-  const double nearest = std::floor(hit.depth) + 0.5;
-  const double k = nearest - 0.5;
-  if (std::abs(hit.depth - nearest) <= hit.depth_tolerance && k >= 0 && k < n) mark(uint32_t(k));
-}
-
-
 // Rasterizes every group's triangles along `axis` and sorts the crossings by column.
 void CollectCrossings(const SweepInput& in, const JobTables& tables, int axis, bool split_open,
                       AxisCrossings* out) {
@@ -105,11 +84,9 @@ void CollectCrossings(const SweepInput& in, const JobTables& tables, int axis, b
       const glm::uvec3 tri = mesh.triangles[t];
       const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
       RasterizeColumns(axis, p, in.subpixel_bits, nu, nv, [&](const ColumnHit& hit, bool covered) {
-        if (ties != nullptr) MarkTies(axis, hit, covered, n, ties);
+        if (ties != nullptr) MarkNearTies(axis, hit, covered, n, ties);
         if (!covered) return;
-        // Voxel k toggles when its center k + 0.5 lies at or beyond the crossing (as RenderPass).
-        const double first = std::ceil(hit.depth - 0.5);
-        const uint32_t k0 = first <= lo ? lo : (first >= hi ? hi : uint32_t(first));
+        const uint32_t k0 = FirstToggledVoxel(hit.depth, lo, hi);
         if (k0 >= hi && !keep_all) return;
         part.push_back({ColumnKey(axis, hit.i, hit.j, nu, nv),
                         Crossing{k0, g << 1 | uint32_t(hit.front)}});
@@ -241,7 +218,6 @@ class ColumnResolver {
 
 };
 
-uint64_t Majority(uint64_t a, uint64_t b, uint64_t c) { return (a & b) | (a & c) | (b & c); }
 
 void ToggleBit(uint64_t* row, uint32_t bit) { row[bit >> 6] ^= uint64_t(1) << (bit & 63); }
 
@@ -282,25 +258,6 @@ void PrefixXorRow(uint64_t* row, size_t rw) {
   }
 }
 
-// gpu/vote.h's leak-aware vote for one word, exactly as VoteLeakAware computes it.
-uint64_t LeakAwareWord(const uint64_t s[3], const uint64_t leak[3], const uint64_t full[3],
-                       const uint64_t half[3]) {
-  uint64_t known[3], f[3], h[3];
-  for (int a = 0; a < 3; ++a) {
-    known[a] = s[a] | ~leak[a];
-    f[a] = s[a] | (~known[a] & full[a]);
-    h[a] = ~known[a] & ~full[a] & half[a];
-  }
-  const uint64_t two_known = Majority(known[0], known[1], known[2]);
-  const uint64_t all_known = known[0] & known[1] & known[2];
-  const uint64_t two_solid = Majority(s[0], s[1], s[2]);
-  const uint64_t any_solid = s[0] | s[1] | s[2];
-  const uint64_t by_known = two_solid | (any_solid & ~all_known);
-  const uint64_t by_estimate = Majority(f[0], f[1], f[2]) |
-                               ((f[0] | f[1] | f[2]) & (h[0] | h[1] | h[2])) | (h[0] & h[1] & h[2]);
-  return (two_known & by_known) | (~two_known & by_estimate);
-}
-
 int SignalIndex(uint8_t bit) { return bit == kSolid ? 0 : bit == kFull ? 1 : 2; }
 
 // X toggles (at slab k, row z, bit y), sorted by slab.
@@ -309,11 +266,6 @@ struct XToggles {
   BigVector<std::pair<uint32_t, uint8_t>> toggles;  // (z * ny + y, signal mask)
   std::vector<BigVector<std::pair<uint32_t, std::pair<uint32_t, uint8_t>>>> parts;  // per thread
 };
-
-template <typename Vector>
-uint64_t CapacityBytes(const Vector& v) {
-  return v.capacity() * sizeof(typename Vector::value_type);
-}
 
 }  // namespace
 
@@ -325,17 +277,6 @@ struct SweepWorkspace::Buffers {
 
 SweepWorkspace::SweepWorkspace() : buffers(std::make_unique<Buffers>()) {}
 SweepWorkspace::~SweepWorkspace() = default;
-
-uint64_t SweepWorkspace::bytes() const {
-  uint64_t n = CapacityBytes(buffers->x_toggles.offsets) + CapacityBytes(buffers->x_toggles.toggles) +
-               CapacityBytes(buffers->x_leak);
-  for (const auto& part : buffers->x_toggles.parts) n += CapacityBytes(part);
-  for (const AxisCrossings& a : buffers->axes) {
-    n += CapacityBytes(a.offsets) + CapacityBytes(a.crossings);
-    for (const auto& part : a.parts) n += CapacityBytes(part);
-  }
-  return n;
-}
 
 Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken& cancel,
                   SweepWorkspace* workspace, const SolidRowSink& sink, SweepTimes* times) {
@@ -361,7 +302,6 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     if (!spec.axes[axis]) continue;
     RETURN_IF_ERROR(cancel.Check());
     CollectCrossings(in, tables, axis, split_open, &axes[axis]);
-    times->crossings += axes[axis].crossings.size();
   }
   times->crossings_ms = MsSince(start);
   const Clock::time_point sweep_start = Clock::now();
@@ -514,7 +454,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
             }
             const uint64_t fw[3] = {full[0][w], full[1][w], full[2][w]};
             const uint64_t hw[3] = {half[0][w], half[1][w], half[2][w]};
-            o[w] = LeakAwareWord(sw, lw, fw, hw);
+            o[w] = LeakAwareVoteWord(sw, lw, fw, hw);
           }
         }
         o[rw - 1] &= last_mask;

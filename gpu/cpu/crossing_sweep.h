@@ -49,7 +49,6 @@ struct SweepInput {
 struct SweepTimes {
   double crossings_ms = 0.0;  // rasterization and sorting by column
   double sweep_ms = 0.0;      // column resolution and the vote, slab by slab
-  uint64_t crossings = 0;     // over all axes
 };
 
 // The crossings and toggle buffers of one job, kept between jobs so that a warm backend does
@@ -60,8 +59,6 @@ class SweepWorkspace {
   ~SweepWorkspace();
   SweepWorkspace(const SweepWorkspace&) = delete;
   SweepWorkspace& operator=(const SweepWorkspace&) = delete;
-  // Bytes held now (capacity, not use): what a worker keeps between jobs.
-  uint64_t bytes() const;
 
   struct Buffers;
   std::unique_ptr<Buffers> buffers;
