@@ -55,6 +55,10 @@ inline uint64_t ToLittleEndian(uint64_t w) {
   }
 }
 
+}  // namespace
+
+namespace internal {
+
 // Feeds bit strings of any length into zlib's crc32 as packed little-endian bytes. Rows whose
 // length is not a multiple of 64 land at arbitrary bit offsets, so bits gather in `acc_` and
 // leave a whole word at a time through a buffer big enough to amortize the crc32 calls.
@@ -99,6 +103,12 @@ class CrcBitStream {
   uint64_t acc_ = 0;
   unsigned fill_ = 0;
 };
+
+}  // namespace internal
+
+namespace {
+
+using internal::CrcBitStream;
 
 // One walk over the runs of slabs [x_begin, x_end): counts them, or writes them at `out`.
 // EncodeRuns walks twice so that the list is allocated once at its exact size: one more read of
@@ -173,10 +183,13 @@ std::vector<uint32_t> EncodeRuns(const BitVolume& volume, uint32_t x_begin, uint
   return runs;
 }
 
-Status DecodeRuns(const uint32_t* runs, size_t count, uint32_t x_begin, uint32_t x_end,
-                  BitVolume* volume) {
-  if (volume == nullptr) return InvalidArgument("DecodeRuns: no volume to decode into");
-  const glm::uvec3 d = volume->dims();
+namespace {
+
+// The checks every decoder makes before writing anything: a non-empty slab range of `d`, and
+// runs that cover exactly its voxels. Comparing against what is left (not summing first) means
+// no sum can overflow.
+Status CheckRuns(const uint32_t* runs, size_t count, uint32_t x_begin, uint32_t x_end,
+                 glm::uvec3 d) {
   if (x_begin >= x_end || x_end > d.x) {
     return InvalidArgument("runs: " + RangeName(x_begin, x_end) + " is not a non-empty range of " +
                            std::to_string(d.x) + " slabs");
@@ -185,9 +198,6 @@ Status DecodeRuns(const uint32_t* runs, size_t count, uint32_t x_begin, uint32_t
   if (count == 0 || runs == nullptr) {
     return InvalidArgument("runs: empty run list for " + RangeName(x_begin, x_end));
   }
-
-  // Validate everything before writing, so that a rejected message leaves the volume as it was.
-  // Comparing against what is left (not summing first) means no sum can overflow.
   const uint64_t total = uint64_t(x_end - x_begin) * d.z * d.y;
   uint64_t covered = 0;
   for (size_t i = 0; i < count; ++i) {
@@ -201,7 +211,18 @@ Status DecodeRuns(const uint32_t* runs, size_t count, uint32_t x_begin, uint32_t
     return InvalidArgument("runs: " + std::to_string(covered) + " of the " +
                            std::to_string(total) + " voxels of " + RangeName(x_begin, x_end));
   }
+  return Status::Ok();
+}
 
+}  // namespace
+
+Status DecodeRuns(const uint32_t* runs, size_t count, uint32_t x_begin, uint32_t x_end,
+                  BitVolume* volume) {
+  if (volume == nullptr) return InvalidArgument("DecodeRuns: no volume to decode into");
+  const glm::uvec3 d = volume->dims();
+  // Everything is checked before writing, so that a rejected message leaves the volume as it was.
+  RETURN_IF_ERROR(CheckRuns(runs, count, x_begin, x_end, d));
+  const uint64_t total = uint64_t(x_end - x_begin) * d.z * d.y;
   uint64_t* base = volume->Row(x_begin, 0);
   const size_t row_words = volume->row_words();
   const size_t rows = size_t(x_end - x_begin) * d.z;
@@ -236,6 +257,37 @@ Status DecodeRuns(const uint32_t* runs, size_t count, uint32_t x_begin, uint32_t
   return Status::Ok();
 }
 
+Status DecodeRunsBySlab(const uint32_t* runs, size_t count, uint32_t x_begin, uint32_t x_end,
+                        glm::uvec3 dims, const SlabFn& fn) {
+  RETURN_IF_ERROR(CheckRuns(runs, count, x_begin, x_end, dims));
+  const uint64_t slab_voxels = uint64_t(dims.y) * dims.z;
+  BitVolume slab(glm::uvec3(1, dims.y, dims.z));
+  // The message's runs, cut at slab ends into each slab's own run list (starting empty).
+  std::vector<uint32_t> slab_runs;
+  uint64_t left = slab_voxels;  // of slab x, not yet covered
+  uint32_t x = x_begin;
+  bool solid = false;
+  for (size_t i = 0; i < count; ++i, solid = !solid) {
+    uint64_t length = runs[i];
+    do {
+      if (x == x_end) break;  // only empty runs are left (CheckRuns counted the voxels)
+      const uint64_t n = std::min(length, left);
+      if ((slab_runs.size() % 2 == 1) != solid) slab_runs.push_back(0);
+      slab_runs.push_back(uint32_t(n));
+      left -= n;
+      length -= n;
+      if (left == 0) {
+        RETURN_IF_ERROR(DecodeRuns(slab_runs.data(), slab_runs.size(), 0, 1, &slab));
+        RETURN_IF_ERROR(fn(x, slab));
+        ++x;
+        slab_runs.clear();
+        left = slab_voxels;
+      }
+    } while (length > 0);
+  }
+  return Status::Ok();
+}
+
 uint32_t VolumeCrc32(const BitVolume& volume) {
   const glm::uvec3 d = volume.dims();
   if (d.y % 64 == 0 && std::endian::native == std::endian::little) {
@@ -243,16 +295,26 @@ uint32_t VolumeCrc32(const BitVolume& volume) {
     return uint32_t(crc32_z(crc32_z(0, nullptr, 0), reinterpret_cast<const Bytef*>(volume.data()),
                             volume.word_count() * sizeof(uint64_t)));
   }
-  CrcBitStream stream;
-  const size_t row_words = volume.row_words();
-  if (row_words == 0) return stream.Finish();
-  const unsigned tail_bits = unsigned(d.y - (row_words - 1) * 64);
-  const uint64_t* word = volume.data();
-  for (size_t r = 0; r < volume.row_count(); ++r) {
-    for (size_t i = 0; i + 1 < row_words; ++i) stream.Push(*word++, 64);
-    stream.Push(*word++, tail_bits);
-  }
-  return stream.Finish();
+  VolumeChecksum checksum;
+  checksum.Add(volume);
+  return checksum.Finish();
 }
+
+VolumeChecksum::VolumeChecksum() : stream_(std::make_unique<CrcBitStream>()) {}
+VolumeChecksum::~VolumeChecksum() = default;
+
+void VolumeChecksum::Add(const BitVolume& slabs) {
+  solid_ += slabs.Count();
+  const size_t row_words = slabs.row_words();
+  if (row_words == 0) return;
+  const unsigned tail_bits = unsigned(slabs.dims().y - (row_words - 1) * 64);
+  const uint64_t* word = slabs.data();
+  for (size_t r = 0; r < slabs.row_count(); ++r) {
+    for (size_t i = 0; i + 1 < row_words; ++i) stream_->Push(*word++, 64);
+    stream_->Push(*word++, tail_bits);
+  }
+}
+
+uint32_t VolumeChecksum::Finish() { return stream_->Finish(); }
 
 }  // namespace voxel

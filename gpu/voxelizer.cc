@@ -62,15 +62,17 @@ StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
                                              const VoxelizeOptions& options,
                                              const CancelToken& cancel) const {
   VoxelizeResult result;
-  ASSIGN_OR_RETURN(result.stats, Run(mesh, grid, options, cancel, &result.volume, nullptr));
+  ASSIGN_OR_RETURN(result.stats,
+                   Run(mesh, grid, options, cancel, &result.volume, nullptr, nullptr));
   return result;
 }
 
 StatusOr<VoxelizeStats> Voxelizer::VoxelizeSlabs(const Mesh& mesh, const Grid& grid,
                                                  const VoxelizeOptions& options,
                                                  const CancelToken& cancel,
-                                                 const SlabSink& sink) const {
-  return Run(mesh, grid, options, cancel, nullptr, &sink);
+                                                 const SlabSink& sink,
+                                                 const SlabStart& start) const {
+  return Run(mesh, grid, options, cancel, nullptr, &sink, start ? &start : nullptr);
 }
 
 namespace {
@@ -93,10 +95,19 @@ Status EmitSlabs(const BitVolume* volume, glm::uvec3 d, const SlabSink& sink, ui
 
 StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
                                        const VoxelizeOptions& options, const CancelToken& cancel,
-                                       BitVolume* volume_out, const SlabSink* slabs) const {
+                                       BitVolume* volume_out, const SlabSink* given_slabs,
+                                       const SlabStart* slab_start) const {
   const Clock::time_point start = Clock::now();
   VoxelizeResult result;
   VoxelizeStats& stats = result.stats;
+  // The caller's sink, preceded once by its start hook.
+  bool started = false;
+  const SlabSink started_sink = [&](uint32_t x, const BitVolume& slab) -> Status {
+    if (!started && slab_start != nullptr) RETURN_IF_ERROR((*slab_start)(stats));
+    started = true;
+    return (*given_slabs)(x, slab);
+  };
+  const SlabSink* slabs = given_slabs != nullptr ? &started_sink : nullptr;
   stats.backend = backend_->Name();
 
   PrepOptions prep_options;

@@ -90,6 +90,10 @@ struct VoxelizeResult {
 // Takes a job's volume one x slab at a time, x = 0, 1, ... in order: slab x of the grid as a
 // BitVolume of dims (1, ny, nz), valid during the call only. An error stops the job.
 using SlabSink = std::function<Status(uint32_t x, const BitVolume& slab)>;
+// Called once, just before the first slab, with the job's stats as known then: triangles,
+// groups and passes are final; solid_voxels and the times of the stages still running are not.
+// An error stops the job.
+using SlabStart = std::function<Status(const VoxelizeStats& so_far)>;
 
 // One per-axis rendering engine. Implementations: GlSliceBackend (gpu/gl/gl_slice_backend.h) and
 // CpuSliceBackend (gpu/cpu/cpu_slice_backend.h). Not thread-safe: one job at a time per instance.
@@ -109,10 +113,11 @@ class Voxelizer {
   // The same job, its volume handed to `sink` slab by slab instead of returned. With a backend
   // that renders the whole solid (the CPU sweep) and Mode::kSolid, slabs leave as they are made
   // and no volume of the grid is held; otherwise the volume is made first. The sink's error,
-  // if any, is the job's.
+  // if any, is the job's. `start`, when set, sees the stats before the first slab.
   StatusOr<VoxelizeStats> VoxelizeSlabs(const Mesh& mesh, const Grid& grid,
                                         const VoxelizeOptions& options, const CancelToken& cancel,
-                                        const SlabSink& sink) const;
+                                        const SlabSink& sink,
+                                        const SlabStart& start = nullptr) const;
   SliceBackend& backend() const { return *backend_; }
 
  private:
@@ -120,7 +125,7 @@ class Voxelizer {
   // Voxelize into *volume_out, or, when `slabs` is set, hand the slabs to it.
   StatusOr<VoxelizeStats> Run(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options,
                               const CancelToken& cancel, BitVolume* volume_out,
-                              const SlabSink* slabs) const;
+                              const SlabSink* slabs, const SlabStart* start) const;
   std::unique_ptr<SliceBackend> backend_;
   std::unique_ptr<Workspace> workspace_;  // per-axis volumes reused across jobs
 };

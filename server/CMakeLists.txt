@@ -17,7 +17,8 @@ add_library(voxel_server STATIC
   server_credentials.cc
   server_config.cc
   service.cc
-  volume_chunker.cc
+  slab_chunker.cc
+  slab_stream.cc
   voxelize_call.cc
   wire_options.cc
 )

@@ -36,7 +36,7 @@ class Completion {
     job_.ticket->MarkRunning();
     queue_ms_ = std::chrono::duration<double, std::milli>(Clock::now() - submitted_).count();
   }
-  void Answer(StatusOr<gpu::VoxelizeResult> result) {
+  void Answer(StatusOr<gpu::VoxelizeStats> result) {
     if (answered_.exchange(true)) return;
     job_.ticket->MarkDone();
     done_(std::move(result), queue_ms_);
@@ -59,9 +59,10 @@ void RunOnPool(gpu::ContextPool& pool, PoolJob job, PoolJobDone done) {
     const PoolJob& job = completion->job();
     completion->Started();
     spdlog::debug("job={} started on a worker ({})", job.job_id, voxelizer.backend().Name());
-    std::optional<StatusOr<gpu::VoxelizeResult>> result;
+    std::optional<StatusOr<gpu::VoxelizeStats>> result;
     try {
-      result.emplace(voxelizer.Voxelize(*job.mesh, job.grid, job.options, *job.token));
+      result.emplace(voxelizer.VoxelizeSlabs(*job.mesh, job.grid, job.options, *job.token,
+                                            job.sink, job.start));
     } catch (const std::bad_alloc&) {
       result.emplace(ResourceExhausted("out of memory while voxelizing; use a coarser grid"));
     }

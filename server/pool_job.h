@@ -25,7 +25,7 @@ namespace voxel::server {
 // The outcome and the milliseconds the job waited for a worker. Called on a worker thread, or
 // on the submitting thread when the pool refuses the job at once (so the submitter must not
 // touch anything `done` may free once RunOnPool is called).
-using PoolJobDone = std::function<void(StatusOr<gpu::VoxelizeResult> result, double queue_ms)>;
+using PoolJobDone = std::function<void(StatusOr<gpu::VoxelizeStats> stats, double queue_ms)>;
 
 struct PoolJob {
   std::string job_id;  // for the log
@@ -35,10 +35,14 @@ struct PoolJob {
   std::shared_ptr<const gpu::CancelToken> token;  // never null
   std::shared_ptr<JobQueue::Ticket> ticket;       // marked running and done here; never null
   const CallRegistry* calls = nullptr;            // says whether a refusal means draining
+  // The volume goes to these on the worker, slab by slab (gpu::Voxelizer::VoxelizeSlabs).
+  gpu::SlabStart start;
+  gpu::SlabSink sink;  // never null
 };
 
 // A job whose backend fails UNAVAILABLE makes the pool rebuild that worker's context; the job
 // reports UNAVAILABLE. std::bad_alloc while voxelizing reports RESOURCE_EXHAUSTED.
+// `done` comes after the last slab reached the sink.
 void RunOnPool(gpu::ContextPool& pool, PoolJob job, PoolJobDone done);
 
 }  // namespace voxel::server

@@ -5,7 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include "server/server_credentials.h"
-#include "server/volume_chunker.h"
+#include "server/slab_chunker.h"
 
 #ifndef VOXEL_VERSION
 #define VOXEL_VERSION "unknown"
@@ -54,7 +54,9 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   state.request_limits.max_voxels = config.max_voxels;
   state.mesh_limits.max_triangles = config.max_triangles;
   state.max_upload_bytes = config.max_upload_bytes;
-  state.chunk_bytes = hooks.chunk_bytes ? hooks.chunk_bytes : kDefaultChunkBytes;
+  state.stream_limits.chunk_bytes = hooks.chunk_bytes ? hooks.chunk_bytes : kDefaultChunkBytes;
+  state.stream_limits.buffer_bytes = config.reply_buffer_bytes;
+  state.stream_limits.stall_timeout = config.reply_stall_timeout;
   state.pool = server->pool_.get();
   state.queue = server->queue_.get();
   state.calls = &server->calls_;

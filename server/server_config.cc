@@ -212,6 +212,17 @@ Flags::Flags(ServerConfig* config) : config_(config) {
           "on SIGTERM/SIGINT, time in-flight calls get")
       ->type_name("MS")->transform(Unsigned(0, 24ull * 3600 * 1000, false, "milliseconds"))
       ->default_str(count(uint64_t(c.drain_timeout.count())));
+  app_.add_option("--reply-buffer-bytes", c.reply_buffer_bytes,
+                  "encoded reply a worker may queue ahead of a slow client")
+      ->type_name("S")->transform(Unsigned(1, kNoMax, true))
+      ->default_str(FormatSize(c.reply_buffer_bytes));
+  app_.add_option_function<uint64_t>(
+          "--reply-stall-ms",
+          [config](uint64_t ms) { config->reply_stall_timeout = std::chrono::milliseconds(ms); },
+          "a job whose client reads nothing this long while its reply\n"
+          "buffer is full fails RESOURCE_EXHAUSTED, freeing the worker")
+      ->type_name("MS")->transform(Unsigned(1, 24ull * 3600 * 1000, false, "milliseconds"))
+      ->default_str(count(uint64_t(c.reply_stall_timeout.count())));
 
   group("TLS and bearer tokens");
   app_.add_option("--tls-cert", c.tls.cert,

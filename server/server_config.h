@@ -45,6 +45,10 @@ struct ServerConfig {
 
   // On SIGTERM/SIGINT: how long in-flight calls may take before they are cancelled.
   std::chrono::milliseconds drain_timeout{30'000};
+  // A reply's encoded runs a worker may queue ahead of its client, and how long a worker waits
+  // on a client that reads nothing while that buffer is full (server/slab_stream.h).
+  uint64_t reply_buffer_bytes = uint64_t(64) << 20;
+  std::chrono::milliseconds reply_stall_timeout{30'000};
 
   std::string log_level = "info";  // trace debug info warn error critical off
   LogFormat log_format = LogFormat::kText;

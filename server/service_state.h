@@ -12,6 +12,7 @@
 #include "server/metrics.h"
 #include "server/outcome_counters.h"
 #include "server/request_validation.h"
+#include "server/slab_stream.h"
 
 namespace voxel::server {
 
@@ -19,7 +20,7 @@ struct ServiceState {
   RequestLimits request_limits;
   MeshLimits mesh_limits;
   uint64_t max_upload_bytes = 0;
-  size_t chunk_bytes = 0;  // VoxelRuns payload per message (volume_chunker.h)
+  SlabStreamLimits stream_limits;  // reply messages, buffer and stall bound (slab_stream.h)
   gpu::ContextPool* pool = nullptr;
   JobQueue* queue = nullptr;
   CallRegistry* calls = nullptr;

@@ -5,7 +5,6 @@
 #include <spdlog/spdlog.h>
 
 #include "rpc/grpc_status.h"
-#include "common/rle.h"
 #include "server/mesh_decoding.h"
 #include "server/pool_job.h"
 #include "server/wire_options.h"
@@ -39,7 +38,14 @@ std::shared_ptr<gpu::CancelToken> TokenFor(const grpc::CallbackServerContext& co
 VoxelizeCall::VoxelizeCall(grpc::CallbackServerContext* context, const ServiceState& state,
                            std::string job_id, const Status& admission)
     : context_(context), state_(state), job_id_(std::move(job_id)), start_(Clock::now()),
-      token_(TokenFor(*context)) {
+      token_(TokenFor(*context)),
+      stream_(std::make_unique<SlabStream>(
+          state.stream_limits,
+          [this] {
+            order_.Step();
+            WriteNext();
+          },
+          [this] { context_->TryCancel(); })) {
   if (!admission.ok()) {
     spdlog::warn("job={} refused for {}: {}", job_id_, context_->peer(), admission.message());
     FinishCall(admission);
@@ -173,90 +179,87 @@ void VoxelizeCall::StartJob() {
   job.token = token_;
   job.ticket = ticket_;
   job.calls = state_.calls;
+  job.start = [this](const gpu::VoxelizeStats& so_far) {
+    return stream_->Start(HeaderFor(so_far));
+  };
+  job.sink = [this](uint32_t x, const BitVolume& slab) { return stream_->AddSlab(x, slab); };
   // Nothing of *this may be touched after this call: the answer can come, and the call end,
   // on a worker thread before it returns. The call is alive until then: it never finishes
   // while its job is with the pool.
-  RunOnPool(*state_.pool, std::move(job), [this](StatusOr<gpu::VoxelizeResult> result,
+  RunOnPool(*state_.pool, std::move(job), [this](StatusOr<gpu::VoxelizeStats> stats,
                                                  double queue_ms) {
-    OnJobDone(std::move(result), queue_ms);
+    OnJobDone(std::move(stats), queue_ms);
   });
 }
 
-void VoxelizeCall::OnJobDone(StatusOr<gpu::VoxelizeResult> result, double queue_ms) {
-  order_.Step();
-  stage_ms_["queue"] = queue_ms;
+v1::VolumeHeader VoxelizeCall::HeaderFor(const gpu::VoxelizeStats& stats) const {
+  v1::VolumeHeader header;
+  header.set_nx(grid_.dims.x);
+  header.set_ny(grid_.dims.y);
+  header.set_nz(grid_.dims.z);
+  header.set_job_id(job_id_);
+  header.set_groups(stats.groups);
+  header.set_passes(stats.passes[0] + stats.passes[1] + stats.passes[2]);
+  header.set_triangles(stats.triangles_in);
+  header.set_dropped_triangles(stats.triangles_dropped);
+  header.mutable_origin()->set_x(grid_.origin.x);
+  header.mutable_origin()->set_y(grid_.origin.y);
+  header.mutable_origin()->set_z(grid_.origin.z);
+  header.set_voxel_size(grid_.voxel_size);
+  return header;
+}
+
+void VoxelizeCall::OnJobDone(StatusOr<gpu::VoxelizeStats> stats, double queue_ms) {
   if (state_.metrics != nullptr) state_.metrics->ObserveQueueWait(queue_ms / 1000.0);
-  if (!result.ok()) {
-    FinishCall(result.status());
-    return;
+  std::map<std::string, double> stage_ms;
+  stage_ms["queue"] = queue_ms;
+  if (stats.ok()) {
+    const gpu::VoxelizeStats& s = stats.value();
+    for (const auto& [stage, ms] : s.stage_ms) stage_ms[stage] = ms;
+    spdlog::info("job={} voxelized on {}: {} solid voxels, {} groups, {} passes, {:.1f} ms",
+                 job_id_, s.backend, s.solid_voxels, s.groups,
+                 s.passes[0] + s.passes[1] + s.passes[2],
+                 s.stage_ms.count("total") ? s.stage_ms.at("total") : 0.0);
   }
-  result_ = std::move(result).value();
-  if (result_.volume.dims() != grid_.dims) {
-    FinishCall(Internal("engine returned a volume of other dims than its grid"));
-    return;
-  }
-  for (const auto& [stage, ms] : result_.stats.stage_ms) stage_ms_[stage] = ms;
-  stage_ms_.erase("total");  // the engine's total; the call's is set with the summary
-  chunker_.emplace(&result_.volume, state_.chunk_bytes);
-
-  const gpu::VoxelizeStats& stats = result_.stats;
-  spdlog::info("job={} voxelized on {}: {} solid voxels, {} groups, {} passes, {:.1f} ms",
-               job_id_, stats.backend, stats.solid_voxels, stats.groups,
-               stats.passes[0] + stats.passes[1] + stats.passes[2],
-               result_.stats.stage_ms.count("total") ? result_.stats.stage_ms.at("total") : 0.0);
-
-  v1::VolumeHeader* header = response_.mutable_header();
-  const glm::uvec3 dims = result_.volume.dims();
-  header->set_nx(dims.x);
-  header->set_ny(dims.y);
-  header->set_nz(dims.z);
-  header->set_job_id(job_id_);
-  header->set_groups(stats.groups);
-  header->set_passes(stats.passes[0] + stats.passes[1] + stats.passes[2]);
-  header->set_triangles(stats.triangles_in);
-  header->set_dropped_triangles(stats.triangles_dropped);
-  header->mutable_origin()->set_x(grid_.origin.x);
-  header->mutable_origin()->set_y(grid_.origin.y);
-  header->mutable_origin()->set_z(grid_.origin.z);
-  header->set_voxel_size(grid_.voxel_size);
-  Write();  // the last use of *this here: OnWriteDone may already run
+  stage_ms.erase("total");  // the engine's total; the call's is set as the summary leaves
+  // The last use of *this here: the stream may finish the call from here on.
+  stream_->End(stats.status(), std::move(stage_ms));
 }
 
 void VoxelizeCall::OnWriteDone(bool ok) {
   order_.Step();
   if (!ok) {
-    FinishCall(StoppedStatus("the stream to the client broke"));
-    return;
+    // The job may still be running: it is stopped, and the call finishes on its outcome.
+    write_failed_ = true;
+    token_->Cancel();
+    stream_->Stop();
   }
   WriteNext();
 }
 
 void VoxelizeCall::WriteNext() {
   response_.Clear();
-  if (!chunker_->done()) {
-    const Clock::time_point t = Clock::now();
-    RunsChunk chunk = chunker_->Next();
-    v1::VoxelRuns* runs = response_.mutable_runs();
-    runs->set_x_begin(chunk.x_begin);
-    runs->set_x_end(chunk.x_end);
-    runs->mutable_runs()->Add(chunk.runs.begin(), chunk.runs.end());
-    stage_ms_["encode"] += MsBetween(t, Clock::now());
-    Write();
-    return;
+  Status outcome;
+  switch (stream_->Next(&response_, &outcome)) {
+    case SlabStream::Step::kWait:
+      return;
+    case SlabStream::Step::kFinish:
+      // A job that ended well but whose reply could not all be written did not reach the
+      // client; a job's own error (e.g. a stalled reader) is the better reason than the
+      // failed write it caused.
+      if (outcome.ok() && (write_failed_ || stream_->stopped()))
+        outcome = StoppedStatus("the stream to the client broke");
+      FinishCall(outcome);
+      return;
+    case SlabStream::Step::kWrite:
+      if (response_.has_summary()) {
+        auto& summary_ms = *response_.mutable_summary()->mutable_stage_ms();
+        for (const auto& [stage, ms] : stage_ms_) summary_ms[stage] = ms;
+        summary_ms["total"] = MsBetween(start_, Clock::now());
+      }
+      Write();
+      return;
   }
-  if (!summary_sent_) {
-    summary_sent_ = true;
-    const Clock::time_point t = Clock::now();
-    v1::VolumeSummary* summary = response_.mutable_summary();
-    summary->set_solid_voxels(result_.stats.solid_voxels);
-    summary->set_crc32(VolumeCrc32(result_.volume));
-    stage_ms_["encode"] += MsBetween(t, Clock::now());
-    stage_ms_["total"] = MsBetween(start_, Clock::now());
-    for (const auto& [stage, ms] : stage_ms_) (*summary->mutable_stage_ms())[stage] = ms;
-    Write();
-    return;
-  }
-  FinishCall(Status::Ok());
 }
 
 void VoxelizeCall::OnCancel() {
@@ -266,6 +269,7 @@ void VoxelizeCall::OnCancel() {
   if (std::chrono::system_clock::now() + std::chrono::milliseconds(5) >= context_->deadline())
     deadline_passed_.store(true);
   token_->Cancel();
+  stream_->Stop();
 }
 
 void VoxelizeCall::OnDone() {
@@ -287,8 +291,6 @@ void VoxelizeCall::FinishCall(const Status& given) {
   // The volume and its reservation go before the call counts as finished (OnDone, which would
   // free them anyway, comes later): a client that sees the outcome, or a scrape of it, may send
   // its next call at once and must find the memory budget free.
-  chunker_.reset();
-  result_ = gpu::VoxelizeResult();
   ticket_.reset();
   state_.outcomes->Count(grpc_status.error_code());
   const double ms = MsBetween(start_, Clock::now());

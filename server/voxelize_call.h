@@ -1,11 +1,14 @@
 // One Voxelize call, as a gRPC callback reactor: read options and mesh chunks, validate and
-// decode on half-close, admit, run on a pool worker, stream header, runs..., summary.
+// decode on half-close, admit, run on a pool worker, and stream header, runs..., summary as the
+// worker makes them (slab_stream.h).
 //
 // Lifetime: created by the service on a gRPC thread, deletes itself in OnDone (after Finish).
-// Finish is never called while the job is with the pool, so the pool's one answer always finds
-// the call alive. Threads: one operation in flight at a time, so the reactions need no lock;
-// only OnCancel runs concurrently and touches only atomics. The call's design (backpressure,
-// cancellation) is in server/README.md.
+// Finish is never called while the job is with the pool (after submission the call finishes
+// only on the job's outcome, which the stream delivers last), so the pool's one answer always
+// finds the call alive. Threads: one operation in flight at a time, so the reactions need no
+// lock; the worker touches the call only through the stream, whose `resume` hands it the right
+// to write; OnCancel runs concurrently and touches only atomics and the stream. The call's
+// design (backpressure, cancellation) is in server/README.md.
 #pragma once
 
 #include <atomic>
@@ -25,7 +28,7 @@
 #include "server/reaction_order.h"
 #include "server/request_validation.h"
 #include "server/service_state.h"
-#include "server/volume_chunker.h"
+#include "server/slab_stream.h"
 #include "voxelizer/v1/voxelizer.grpc.pb.h"
 
 namespace voxel::server {
@@ -50,9 +53,14 @@ class VoxelizeCall final
   ~VoxelizeCall() override = default;  // only OnDone deletes
   void HandleRequest();  // one message read
   void StartJob();       // half-close: validate, decode, admit, hand to the pool
-  // The pool's answer, on a worker thread (or inline when the pool refuses the job).
-  void OnJobDone(StatusOr<gpu::VoxelizeResult> result, double queue_ms);
-  void WriteNext();      // the next runs piece, the summary, or Finish
+  // The pool's answer, on a worker thread (or inline when the pool refuses the job), after the
+  // last slab: ends the stream. Touches nothing the reactions own.
+  void OnJobDone(StatusOr<gpu::VoxelizeStats> stats, double queue_ms);
+  // The header for the stream, on the worker, before the first slab.
+  voxelizer::v1::VolumeHeader HeaderFor(const gpu::VoxelizeStats& so_far) const;
+  // Writes the stream's next message, finishes on its outcome, or leaves the right to write
+  // with the stream until it has more.
+  void WriteNext();
   // StartRead / StartWrite of the member message, after order_.Step().
   void Read();
   void Write();
@@ -81,10 +89,9 @@ class VoxelizeCall final
   // Job and stream.
   Grid grid_;
   std::shared_ptr<JobQueue::Ticket> ticket_;  // memory stays reserved while streaming
-  std::map<std::string, double> stage_ms_;
-  gpu::VoxelizeResult result_;
-  std::optional<VolumeChunker> chunker_;
-  bool summary_sent_ = false;
+  std::map<std::string, double> stage_ms_;  // upload and decode; the worker's go with the stream
+  const std::unique_ptr<SlabStream> stream_;
+  bool write_failed_ = false;
   voxelizer::v1::VoxelizeResponse response_;  // the one write in flight
 };
 

@@ -107,7 +107,8 @@ add_executable(server_tests
   server/server_gl_test.cc
   server/sigterm_test.cc
   server/standard_services_test.cc
-  server/volume_chunker_test.cc
+  server/slab_chunker_test.cc
+  server/slab_stream_test.cc
   server/voxelize_service_test.cc
 )
 # draco::draco directly: the tests encode their meshes (and point clouds) themselves.

@@ -55,13 +55,45 @@ void MakeParentFolder(const std::string& path) {
   if (!parent.empty()) std::filesystem::create_directories(parent, ec);
 }
 
-// binvox is written a slab at a time as the engine makes them, without the volume; the other
-// formats need the whole volume (x fastest, or models of 256^3).
+// binvox is written a slab at a time as the engine (or the server) makes them, without the
+// volume; the other formats need the whole volume (x fastest, or models of 256^3).
 bool StreamsEveryOutput(const PlannedFile& file) {
   for (const PlannedOutput& output : file.outputs)
     if (output.format != io::VolumeFormat::kBinvox) return false;
   return !file.outputs.empty();
 }
+
+// The binvox writers of one file's outputs, fed slab by slab; nothing is left on disk unless
+// Finish succeeds.
+class StreamedOutputs {
+ public:
+  Status Start(const PlannedFile& file, const Grid& grid) {
+    writers_.clear();
+    for (const PlannedOutput& output : file.outputs) {
+      MakeParentFolder(output.path);
+      ASSIGN_OR_RETURN(io::BinvoxStreamWriter writer, io::BinvoxStreamWriter::Create(output.path, grid));
+      writers_.push_back(std::move(writer));
+    }
+    return Status::Ok();
+  }
+  Status AddSlab(const BitVolume& slab) {
+    const Clock::time_point t = Clock::now();
+    for (io::BinvoxStreamWriter& writer : writers_) RETURN_IF_ERROR(writer.AddSlab(slab));
+    write_ms_ += MsSince(t);
+    return Status::Ok();
+  }
+  Status Finish() {
+    const Clock::time_point t = Clock::now();
+    for (io::BinvoxStreamWriter& writer : writers_) RETURN_IF_ERROR(writer.Finish());
+    write_ms_ += MsSince(t);
+    return Status::Ok();
+  }
+  double write_ms() const { return write_ms_; }
+
+ private:
+  std::vector<io::BinvoxStreamWriter> writers_;
+  double write_ms_ = 0.0;
+};
 
 }  // namespace
 
@@ -96,25 +128,14 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunLocal(const PlannedFile& fi
   stage("voxelize", -1.0);
   gpu::CancelToken never;
   gpu::VoxelizeStats s;
-  double write_ms = 0.0;
+  StreamedOutputs streamed;
   if (StreamsEveryOutput(file)) {
-    std::vector<io::BinvoxStreamWriter> writers;
-    for (const PlannedOutput& output : file.outputs) {
-      MakeParentFolder(output.path);
-      ASSIGN_OR_RETURN(io::BinvoxStreamWriter writer, io::BinvoxStreamWriter::Create(output.path, out.grid));
-      writers.push_back(std::move(writer));
-    }
+    RETURN_IF_ERROR(streamed.Start(file, out.grid));
     ASSIGN_OR_RETURN(s, engine->VoxelizeSlabs(mesh, out.grid, options_.job.engine, never,
                                               [&](uint32_t, const BitVolume& slab) {
-                                                const Clock::time_point w = Clock::now();
-                                                for (io::BinvoxStreamWriter& writer : writers)
-                                                  RETURN_IF_ERROR(writer.AddSlab(slab));
-                                                write_ms += MsSince(w);
-                                                return Status::Ok();
+                                                return streamed.AddSlab(slab);
                                               }));
-    const Clock::time_point w = Clock::now();
-    for (io::BinvoxStreamWriter& writer : writers) RETURN_IF_ERROR(writer.Finish());
-    write_ms += MsSince(w);
+    RETURN_IF_ERROR(streamed.Finish());
     out.written = true;
   } else {
     StatusOr<gpu::VoxelizeResult> result = engine->Voxelize(mesh, out.grid, options_.job.engine, never);
@@ -132,7 +153,7 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunLocal(const PlannedFile& fi
   out.where = s.backend;
   // The engine's own "total" is the voxelize stage here; "total" is the whole file's.
   for (const auto& [name, ms] : s.stage_ms) out.stage_ms.emplace_back(name == "total" ? "voxelize" : name, ms);
-  if (out.written) out.stage_ms.emplace_back("write", write_ms);  // within voxelize
+  if (out.written) out.stage_ms.emplace_back("write", streamed.write_ms());  // within voxelize
   return out;
 }
 
@@ -171,13 +192,31 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunRemote(const PlannedFile& f
   for (int retry = 0;; ++retry) {
     *attempts = retry + 1;
     CallDetails details;
-    StatusOr<RemoteResult> result =
-        client_->Voxelize(bytes, wire, options_.deadline, size_t(1) << 20, stage, &details);
+    StatusOr<RemoteResult> result = Internal("not called");
+    StreamedOutputs streamed;  // a new attempt starts its files again
+    if (StreamsEveryOutput(file)) {
+      SlabReceiver receiver;
+      receiver.start = [&](const Grid& grid, const voxelizer::v1::VolumeHeader&) {
+        return streamed.Start(file, grid);
+      };
+      receiver.slab = [&](uint32_t, const BitVolume& slab) { return streamed.AddSlab(slab); };
+      result = client_->VoxelizeStreamed(bytes, wire, receiver, options_.deadline, size_t(1) << 20,
+                                         stage, &details);
+      // Checked against the summary by now: the files may become final.
+      if (result.ok()) {
+        const Status finished = streamed.Finish();
+        if (!finished.ok()) return finished;
+        out.written = true;
+      }
+    } else {
+      result = client_->Voxelize(bytes, wire, options_.deadline, size_t(1) << 20, stage, &details);
+    }
     if (result.ok()) {
       out.stage_ms.emplace_back("remote", MsSince(t));
       const RemoteResult& r = result.value();
       out.grid = r.grid;
       out.volume = std::move(result->volume);
+      if (out.written) out.stage_ms.emplace_back("write", streamed.write_ms());  // within remote
       out.triangles = r.header.triangles();
       out.dropped = r.header.dropped_triangles();
       out.groups = r.header.groups();

@@ -33,11 +33,15 @@ std::string Slabs(uint32_t x_begin, uint32_t x_end) {
 }
 
 // Holds a reply to the stream's grammar: one header, then runs in increasing x covering every
-// slab once (progress anywhere before the summary), then one summary. A reply that breaks it is
-// the server's bug, hence INTERNAL.
-class ReplyAssembler {
+// slab once (progress anywhere before the summary), then one summary; hands the slabs to the
+// receiver as they decode and checks them against the summary. A reply that breaks the grammar
+// is the server's bug, hence INTERNAL; the receiver's own errors pass through as they are.
+class ReplyReader {
  public:
-  explicit ReplyAssembler(const ClientLimits& limits) : limits_(limits) {}
+  // `holds_volume`: the receiver allocates the grid, so max_voxels applies; a streamed reply
+  // costs one slab whatever the grid.
+  ReplyReader(const ClientLimits& limits, const SlabReceiver& receiver, bool holds_volume)
+      : limits_(limits), receiver_(receiver), holds_volume_(holds_volume) {}
 
   Status Add(v1::VoxelizeResponse& response) {
     if (have_summary_) return Internal("reply: a message after the summary");
@@ -58,13 +62,13 @@ class ReplyAssembler {
   StatusOr<RemoteResult> Finish() && {
     if (!have_header_) return Internal("reply: the stream ended without a header");
     if (!have_summary_) return Internal("reply: the stream ended without a summary");
-    const uint64_t solid = result_.volume.Count();
+    const uint64_t solid = checksum_.solid_voxels();
     if (solid != result_.summary.solid_voxels()) {
       return Internal("solid voxel count mismatch: the summary says " +
                       std::to_string(result_.summary.solid_voxels()) + ", the runs hold " +
                       std::to_string(solid));
     }
-    const uint32_t crc = VolumeCrc32(result_.volume);
+    const uint32_t crc = checksum_.Finish();
     if (crc != result_.summary.crc32()) {
       return Internal("checksum mismatch: the summary says crc32 " +
                       std::to_string(result_.summary.crc32()) + ", the decoded volume has " +
@@ -84,7 +88,7 @@ class ReplyAssembler {
                                std::to_string(limits_.max_dim));
     }
     // nx * ny fits in 64 bits; dividing keeps the product with nz from overflowing.
-    if (uint64_t(nx) * ny > limits_.max_voxels / nz) {
+    if (holds_volume_ && uint64_t(nx) * ny > limits_.max_voxels / nz) {
       return ResourceExhausted("header: grid " + Dims(nx, ny, nz) +
                                " has more voxels than this client's max_voxels " +
                                std::to_string(limits_.max_voxels));
@@ -97,10 +101,9 @@ class ReplyAssembler {
     result_.grid.dims = glm::uvec3(nx, ny, nz);
     result_.grid.origin = origin;
     result_.grid.voxel_size = header.voxel_size();
-    result_.volume = BitVolume(result_.grid.dims);
     result_.header = std::move(header);
     have_header_ = true;
-    return Status::Ok();
+    return receiver_.start ? receiver_.start(result_.grid, result_.header) : Status::Ok();
   }
 
   Status AddRuns(const v1::VoxelRuns& runs) {
@@ -114,8 +117,15 @@ class ReplyAssembler {
       return Internal("reply: " + Slabs(x_begin, x_end) + " leave out " +
                       Slabs(next_x_, x_begin));
     }
-    const Status decoded =
-        DecodeRuns(runs.runs().data(), size_t(runs.runs_size()), x_begin, x_end, &result_.volume);
+    Status receiver_status;
+    const Status decoded = DecodeRunsBySlab(
+        runs.runs().data(), size_t(runs.runs_size()), x_begin, x_end, result_.grid.dims,
+        [&](uint32_t x, const BitVolume& slab) {
+          checksum_.Add(slab);
+          receiver_status = receiver_.slab(x, slab);
+          return receiver_status;
+        });
+    if (!receiver_status.ok()) return receiver_status;
     if (!decoded.ok()) return Internal("reply: " + decoded.message());
     next_x_ = x_end;
     return Status::Ok();
@@ -133,9 +143,12 @@ class ReplyAssembler {
   }
 
   ClientLimits limits_;
+  const SlabReceiver& receiver_;
+  const bool holds_volume_;
   bool have_header_ = false;
   bool have_summary_ = false;
   uint32_t next_x_ = 0;  // the x_begin the next runs message must have
+  VolumeChecksum checksum_;
   RemoteResult result_;
 };
 
@@ -195,6 +208,39 @@ StatusOr<RemoteResult> VoxelizerClient::Voxelize(std::string_view draco_bytes,
                                                  size_t chunk_bytes,
                                                  const ProgressFn& progress,
                                                  CallDetails* details) const {
+  BitVolume volume;
+  SlabReceiver into_volume;
+  into_volume.start = [&](const Grid& grid, const v1::VolumeHeader&) {
+    volume = BitVolume(grid.dims);
+    return Status::Ok();
+  };
+  into_volume.slab = [&](uint32_t x, const BitVolume& slab) {
+    std::copy(slab.data(), slab.data() + slab.word_count(), volume.Row(x, 0));
+    return Status::Ok();
+  };
+  ASSIGN_OR_RETURN(RemoteResult result, Call(draco_bytes, options, into_volume, /*holds_volume=*/true,
+                                             deadline, chunk_bytes, progress, details));
+  result.volume = std::move(volume);
+  return result;
+}
+
+StatusOr<RemoteResult> VoxelizerClient::VoxelizeStreamed(std::string_view draco_bytes,
+                                                         const v1::VoxelizeOptions& options,
+                                                         const SlabReceiver& receiver,
+                                                         std::chrono::milliseconds deadline,
+                                                         size_t chunk_bytes,
+                                                         const ProgressFn& progress,
+                                                         CallDetails* details) const {
+  return Call(draco_bytes, options, receiver, /*holds_volume=*/false, deadline, chunk_bytes,
+              progress, details);
+}
+
+StatusOr<RemoteResult> VoxelizerClient::Call(std::string_view draco_bytes,
+                                             const v1::VoxelizeOptions& options,
+                                             const SlabReceiver& receiver, bool holds_volume,
+                                             std::chrono::milliseconds deadline,
+                                             size_t chunk_bytes, const ProgressFn& progress,
+                                             CallDetails* details) const {
   if (chunk_bytes == 0) return InvalidArgument("chunk_bytes must be > 0");
   grpc::ClientContext context;
   Prepare(&context, deadline);
@@ -218,11 +264,11 @@ StatusOr<RemoteResult> VoxelizerClient::Voxelize(std::string_view draco_bytes,
   if (writing) stream->WritesDone();
   report("queue+voxelize", -1.0);
 
-  ReplyAssembler assembler(limits_);
+  ReplyReader reader(limits_, receiver, holds_volume);
   Status broken;  // the first protocol error, which wins over the status of the cancelled call
   v1::VoxelizeResponse response;
   while (stream->Read(&response)) {
-    broken = assembler.Add(response);
+    broken = reader.Add(response);
     if (!broken.ok()) {
       context.TryCancel();
       while (stream->Read(&response)) {
@@ -230,14 +276,14 @@ StatusOr<RemoteResult> VoxelizerClient::Voxelize(std::string_view draco_bytes,
       break;
     }
     if (response.has_progress()) report(response.progress().stage(), response.progress().fraction());
-    if (response.has_runs() && assembler.nx() > 0)
-      report("download", double(response.runs().x_end()) / double(assembler.nx()));
+    if (response.has_runs() && reader.nx() > 0)
+      report("download", double(response.runs().x_end()) / double(reader.nx()));
   }
   const grpc::Status status = stream->Finish();
   if (details != nullptr) *details = DetailsOf(context);
   if (!broken.ok()) return broken;
   if (!status.ok()) return rpc::FromGrpcStatus(status);
-  return std::move(assembler).Finish();
+  return std::move(reader).Finish();
 }
 
 StatusOr<v1::ServerInfo> VoxelizerClient::GetServerInfo(std::chrono::milliseconds deadline) const {

@@ -1,5 +1,6 @@
 // A blocking client for the Voxelizer service: uploads a Draco mesh, and returns the decoded
-// volume only after checking it against the server's summary (solid count and crc32).
+// volume only after checking it against the server's summary (solid count and crc32), or hands
+// the volume on slab by slab as it arrives, without holding it.
 #pragma once
 
 #include <chrono>
@@ -17,13 +18,14 @@
 
 #include "common/bit_volume.h"
 #include "common/grid.h"
+#include "common/rle.h"
 #include "common/status.h"
 #include "voxelizer/v1/voxelizer.grpc.pb.h"
 
 namespace voxel::client {
 
 struct RemoteResult {
-  BitVolume volume;
+  BitVolume volume;  // empty from VoxelizeStreamed
   Grid grid;  // from the header: dims, origin, voxel size
   voxelizer::v1::VolumeHeader header;
   voxelizer::v1::VolumeSummary summary;
@@ -43,6 +45,16 @@ std::shared_ptr<grpc::Channel> MakeVoxelizerChannel(
     const std::string& target, bool own_connection = false,
     std::shared_ptr<grpc::ChannelCredentials> credentials = nullptr,
     const std::string& tls_server_name = "");
+
+// Where VoxelizeStreamed hands the reply: `start` once, with the header's grid and the header,
+// then `slab` for x = 0, 1, ..., nx - 1 (dims (1, ny, nz), valid during the call). The summary's
+// crc32 and solid count are checked only after the last slab, so whatever the slabs were
+// written to is final only when the call returns OK. An error from either cancels the call and
+// is what the call returns.
+struct SlabReceiver {
+  std::function<Status(const Grid& grid, const voxelizer::v1::VolumeHeader& header)> start;
+  SlabFn slab;
+};
 
 // What a failed call said beyond its status: the pause the server asked for before a retry
 // (gRPC's grpc-retry-pushback-ms trailer), which it sends only when retrying can succeed.
@@ -77,6 +89,15 @@ class VoxelizerClient {
                                   size_t chunk_bytes = size_t(1) << 20,
                                   const ProgressFn& progress = nullptr,
                                   CallDetails* details = nullptr) const;
+  // The same call, its volume handed to `receiver` as it arrives instead of held: the client's
+  // memory is one message and one slab, whatever the grid (so `limits.max_voxels` does not
+  // apply; max_dim does). The result has no volume. Errors as Voxelize's, and the receiver's.
+  StatusOr<RemoteResult> VoxelizeStreamed(
+      std::string_view draco_bytes, const voxelizer::v1::VoxelizeOptions& options,
+      const SlabReceiver& receiver,
+      std::chrono::milliseconds deadline = std::chrono::milliseconds(0),
+      size_t chunk_bytes = size_t(1) << 20, const ProgressFn& progress = nullptr,
+      CallDetails* details = nullptr) const;
   StatusOr<RemoteResult> Voxelize(const std::vector<uint8_t>& draco_bytes,
                                   const voxelizer::v1::VoxelizeOptions& options,
                                   std::chrono::milliseconds deadline = std::chrono::milliseconds(0),
@@ -104,6 +125,11 @@ class VoxelizerClient {
   ClientLimits limits_;
   std::string authorization_;  // the metadata value; empty: none
   void Prepare(grpc::ClientContext* context, std::chrono::milliseconds deadline) const;
+  StatusOr<RemoteResult> Call(std::string_view draco_bytes,
+                              const voxelizer::v1::VoxelizeOptions& options,
+                              const SlabReceiver& receiver, bool holds_volume,
+                              std::chrono::milliseconds deadline, size_t chunk_bytes,
+                              const ProgressFn& progress, CallDetails* details) const;
 };
 
 }  // namespace voxel::client

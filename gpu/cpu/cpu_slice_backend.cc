@@ -175,10 +175,11 @@ Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, bool leak_a
   spec.axes = axes;
   spec.leak_aware = leak_aware;
   spec.ordered = ordered;
-  SweepTimes times;
-  RETURN_IF_ERROR(SweepSolid(input, spec, cancel, sweep_workspace_.get(), rows, &times));
+  // Counted before the sweep: a streaming caller reports them before the first row.
   for (int axis = 0; axis < 3; ++axis)
     if (axes[axis]) (*draws)[axis] += uint32_t(plan_->passes.size());
+  SweepTimes times;
+  RETURN_IF_ERROR(SweepSolid(input, spec, cancel, sweep_workspace_.get(), rows, &times));
   // The stages keep the pass-by-pass names: drawing is collecting the crossings, and resolving
   // the columns is where the vote happens.
   (*stage_ms)["draw"] = times.crossings_ms;

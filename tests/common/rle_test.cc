@@ -300,6 +300,109 @@ uint32_t ZlibCrcOfPackBits(const BitVolume& v) {
   return uint32_t(crc32_z(crc32_z(0, nullptr, 0), packed.data(), packed.size()));
 }
 
+// Decodes [x_begin, x_end) slab by slab into a volume, checking the slabs come in order.
+Status DecodeBySlabInto(const std::vector<uint32_t>& runs, uint32_t x_begin, uint32_t x_end,
+                        BitVolume* volume, uint32_t* slabs_seen) {
+  const glm::uvec3 d = volume->dims();
+  *slabs_seen = 0;
+  return DecodeRunsBySlab(runs.data(), runs.size(), x_begin, x_end, d,
+                          [&](uint32_t x, const BitVolume& slab) {
+                            EXPECT_EQ(x, x_begin + *slabs_seen);
+                            EXPECT_EQ(slab.dims(), glm::uvec3(1, d.y, d.z));
+                            volume->OrAt(slab, glm::uvec3(x, 0, 0));
+                            ++*slabs_seen;
+                            return Status::Ok();
+                          });
+}
+
+TEST(RleTest, SlabBySlabDecodingEqualsTheWholeDecoder) {
+  uint32_t seed = 0;
+  for (const glm::uvec3& d : kDims) {
+    for (const BitVolume& v : {Random(d, ++seed, 0.5), Blocky(d, ++seed), Random(d, ++seed, 0.0),
+                               Random(d, ++seed, 1.0)}) {
+      for (uint32_t x_begin : {0u, d.x / 2}) {
+        const uint32_t x_end = d.x;
+        std::vector<uint32_t> runs = EncodeRuns(v, x_begin, x_end);
+        runs.insert(runs.begin() + runs.size() / 2, {0, 0});  // zero pairs anywhere are allowed
+        BitVolume whole(d), sliced(d);
+        ASSERT_TRUE(DecodeRuns(runs.data(), runs.size(), x_begin, x_end, &whole).ok());
+        uint32_t seen = 0;
+        ASSERT_TRUE(DecodeBySlabInto(runs, x_begin, x_end, &sliced, &seen).ok());
+        EXPECT_EQ(seen, x_end - x_begin);
+        EXPECT_EQ(sliced, whole);
+      }
+    }
+  }
+}
+
+TEST(RleTest, SlabBySlabDecodingSplitsLongRunsAtSlabEnds) {
+  // Runs far longer than one slab, one starting at a slab's last voxel.
+  const glm::uvec3 d(6, 70, 3);
+  BitVolume v(d);
+  for (uint32_t x = 1; x < 5; ++x)
+    for (uint32_t z = 0; z < d.z; ++z)
+      for (uint32_t y = 0; y < d.y; ++y) v.Set(x, y, z);
+  v.Set(0, 69, 2);  // the solid run starts at the last voxel of slab 0
+  const std::vector<uint32_t> runs = EncodeRuns(v, 0, d.x);
+  ASSERT_EQ(runs.size(), 3u);
+  BitVolume sliced(d);
+  uint32_t seen = 0;
+  ASSERT_TRUE(DecodeBySlabInto(runs, 0, d.x, &sliced, &seen).ok());
+  EXPECT_EQ(seen, d.x);
+  EXPECT_EQ(sliced, v);
+}
+
+TEST(RleTest, SlabBySlabDecodingRejectsWhatTheWholeDecoderDoesBeforeAnySlab) {
+  const glm::uvec3 d(5, 17, 4);
+  const BitVolume v = Random(d, 4, 0.4);
+  std::vector<uint32_t> runs = EncodeRuns(v, 0, d.x);
+  for (size_t n = 0; n < runs.size(); ++n) {  // every truncation
+    BitVolume out(d);
+    uint32_t seen = 0;
+    EXPECT_EQ(DecodeBySlabInto(std::vector<uint32_t>(runs.begin(), runs.begin() + n), 0, d.x,
+                               &out, &seen).code(),
+              StatusCode::kInvalidArgument) << n;
+    EXPECT_EQ(seen, 0u) << n;
+  }
+  runs.push_back(1);  // one voxel too many
+  BitVolume out(d);
+  uint32_t seen = 0;
+  EXPECT_EQ(DecodeBySlabInto(runs, 0, d.x, &out, &seen).code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(seen, 0u);
+  EXPECT_EQ(DecodeBySlabInto(runs, 3, 2, &out, &seen).code(), StatusCode::kInvalidArgument);
+}
+
+TEST(RleTest, SlabBySlabDecodingStopsAtTheCallersError) {
+  const glm::uvec3 d(4, 8, 8);
+  const std::vector<uint32_t> runs = EncodeRuns(Random(d, 9, 0.5), 0, d.x);
+  int calls = 0;
+  const Status s = DecodeRunsBySlab(runs.data(), runs.size(), 0, d.x, d,
+                                    [&](uint32_t x, const BitVolume&) {
+                                      ++calls;
+                                      return x == 1 ? Internal("disk full") : Status::Ok();
+                                    });
+  EXPECT_EQ(s.code(), StatusCode::kInternal);
+  EXPECT_EQ(calls, 2);
+}
+
+TEST(VolumeChecksumTest, SlabsInAnyPiecesGiveTheWholeVolumesCrcAndCount) {
+  uint32_t seed = 100;
+  for (const glm::uvec3& d : kDims) {
+    const BitVolume v = Random(d, ++seed, 0.3);
+    for (uint32_t piece : {1u, 2u, 5u}) {
+      VolumeChecksum checksum;
+      for (uint32_t x = 0; x < d.x; x += piece) {
+        const uint32_t k = std::min(piece, d.x - x);
+        BitVolume part({k, d.y, d.z});
+        std::copy(v.Row(x, 0), v.Row(x, 0) + size_t(k) * d.z * v.row_words(), part.data());
+        checksum.Add(part);
+      }
+      EXPECT_EQ(checksum.solid_voxels(), v.Count());
+      EXPECT_EQ(checksum.Finish(), VolumeCrc32(v)) << d.x << "x" << d.y << "x" << d.z << " " << piece;
+    }
+  }
+}
+
 TEST(VolumeCrc32Test, EqualsZlibCrcOfPackBits) {
   const glm::uvec3 dims[] = {{1, 1, 1},  {3, 5, 7},    {8, 8, 8},   {2, 64, 3},  {5, 128, 2},
                              {4, 63, 9}, {3, 65, 3},   {7, 1, 13},  {2, 200, 5}, {17, 129, 33},

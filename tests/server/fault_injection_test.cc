@@ -459,6 +459,29 @@ Mesh YPlates(int count) {
   return plates;
 }
 
+// Starts `voxelize` on the Draco `plates` into folder/plates.raw, waits until its job is at the
+// gated worker, stops the process and opens the gate. A stopped process reads nothing: once the
+// flow-control window and the socket buffers are full, the server's next write waits.
+// Null (with a failure recorded) when the job never reached the worker.
+std::unique_ptr<CliProcess> StartStoppedReader(const TestServer& t, Gate& gate,
+                                               const std::string& plates, uint32_t resolution,
+                                               const std::string& folder) {
+  const std::string input = folder + "/plates.drc", log = folder + "/voxelize.log";
+  std::ofstream(input, std::ios::binary) << plates;
+  auto cli = std::make_unique<CliProcess>(
+      std::vector<std::string>{input, "-o", folder + "/plates.raw", "-r",
+                               std::to_string(resolution), "--server", t.address(), "--retries",
+                               "0", "--quiet"},
+      log);
+  if (!cli->started() || !gate.WaitBegun(1)) {
+    ADD_FAILURE() << "the job never reached the worker: " << ReadText(log);
+    return nullptr;
+  }
+  cli->Signal(SIGSTOP);
+  gate.Open();
+  return cli;
+}
+
 TEST(FaultInjectionTest, ClientKilledMidStreamGivesBackItsSlotAndMemory) {
   // ~32 MiB of runs. While the client reads nothing, flow control and the socket buffers took
   // in 2 to 4 MiB here, so the reply is certain to stall mid-way.
@@ -476,6 +499,8 @@ TEST(FaultInjectionTest, ClientKilledMidStreamGivesBackItsSlotAndMemory) {
   const uint64_t estimate = EstimateJobBytes(grid.value(), plates.size(), MeshBytes(mesh.value()));
   ServerConfig config = TestConfig(1, 4);
   config.memory_budget_bytes = estimate * 3 / 2;
+  // Room for the whole reply: the worker finishes and the reply waits in the server's buffer.
+  config.reply_buffer_bytes = uint64_t(1) << 30;
   auto gate = std::make_shared<Gate>();
   ServerHooks hooks = GatedHooks(gate);
   hooks.chunk_bytes = 4096;
@@ -484,18 +509,10 @@ TEST(FaultInjectionTest, ClientKilledMidStreamGivesBackItsSlotAndMemory) {
 
   ScratchDir dir;
   ASSERT_FALSE(dir.path.empty());
-  const std::string input = dir.path + "/plates.drc", output = dir.path + "/plates.raw";
-  const std::string log = dir.path + "/voxelize.log";
-  std::ofstream(input, std::ios::binary) << plates;
-  CliProcess cli({input, "-o", output, "-r", std::to_string(resolution), "--server", t.address(),
-                  "--retries", "0", "--quiet"},
-                 log);
-  ASSERT_TRUE(cli.started());
-  ASSERT_TRUE(gate->WaitBegun(1)) << "the job never reached the worker: " << ReadText(log);
-  // A stopped process reads nothing: once the window and the socket buffers are full, the
-  // server's next write waits.
-  cli.Signal(SIGSTOP);
-  gate->Open();
+  const std::string output = dir.path + "/plates.raw";
+  std::unique_ptr<CliProcess> stopped = StartStoppedReader(t, *gate, plates, resolution, dir.path);
+  ASSERT_TRUE(stopped);
+  CliProcess& cli = *stopped;
   ASSERT_TRUE(Eventually([&] {
     const v1::ServerInfo info = t.Info();
     return info.running() == 0 && info.queue_depth() == 0;
@@ -509,7 +526,7 @@ TEST(FaultInjectionTest, ClientKilledMidStreamGivesBackItsSlotAndMemory) {
   EXPECT_TRUE(cli.Running());
 
   const int status = cli.Kill(SIGKILL);
-  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << ReadText(log);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << ReadText(dir.path + "/voxelize.log");
   EXPECT_TRUE(Eventually([&] { return t.Outcome("CANCELLED") == 1; })) << t.Info().DebugString();
   EXPECT_EQ(t.Outcome("OK"), 0u);
   EXPECT_FALSE(std::filesystem::exists(output));
@@ -522,6 +539,41 @@ TEST(FaultInjectionTest, ClientKilledMidStreamGivesBackItsSlotAndMemory) {
   const v1::ServerInfo info = t.Info();
   EXPECT_EQ(info.running(), 0u);
   EXPECT_EQ(info.queue_depth(), 0u);
+}
+
+// A reply larger than the server's buffer for it: a client that reads nothing holds the worker
+// only for --reply-stall-ms, then its job fails RESOURCE_EXHAUSTED and the worker serves others.
+TEST(FaultInjectionTest, StalledReaderFreesItsWorkerAfterTheStallTimeout) {
+  constexpr int kPlates = 160;
+  const uint32_t resolution = 2 * kPlates;
+  const std::string plates = EncodeDraco(YPlates(kPlates));
+  ServerConfig config = TestConfig(1, 4);
+  config.reply_buffer_bytes = uint64_t(1) << 20;
+  config.reply_stall_timeout = 2s;
+  auto gate = std::make_shared<Gate>();
+  ServerHooks hooks = GatedHooks(gate);
+  hooks.chunk_bytes = 4096;
+  TestServer t = StartServer(config, hooks);
+  ASSERT_TRUE(t.server);
+
+  ScratchDir dir;
+  ASSERT_FALSE(dir.path.empty());
+  const std::string output = dir.path + "/plates.raw";
+  std::unique_ptr<CliProcess> stopped = StartStoppedReader(t, *gate, plates, resolution, dir.path);
+  ASSERT_TRUE(stopped);
+  CliProcess& cli = *stopped;
+  ASSERT_TRUE(Eventually([&] { return t.Outcome("RESOURCE_EXHAUSTED") == 1; }, 60s * kSlowdown))
+      << t.Info().DebugString();
+  EXPECT_EQ(t.Outcome("OK"), 0u);
+  // The worker is free again while the stalled client still holds its connection.
+  auto next = StartCall(t, plates, Resolution(resolution), 60s * kSlowdown);
+  gate->Open();
+  next->Join();
+  ASSERT_TRUE(next->result->ok()) << next->result->status().ToString();
+  EXPECT_EQ(next->result->value().volume.Count(), uint64_t(kPlates) * resolution * resolution);
+  EXPECT_TRUE(cli.Running());
+  cli.Kill(SIGKILL);
+  EXPECT_FALSE(std::filesystem::exists(output));
 }
 
 }  // namespace

@@ -306,6 +306,62 @@ TEST_F(VoxelizerClientTest, GridOverTheClientLimitIsResourceExhausted) {
       << result.status().message();
 }
 
+// The streamed call hands on every slab in order, holds no volume, and says whether the slabs
+// check out only at the end.
+TEST_F(VoxelizerClientTest, StreamedCallHandsOnEverySlabInOrderThenChecks) {
+  for (Reply reply : {Reply::kGood, Reply::kBadCrc}) {
+    service_.reply = reply;
+    const glm::uvec3 d = service_.volume().dims();
+    BitVolume received(d);
+    std::vector<uint32_t> order;
+    Grid started;
+    SlabReceiver receiver;
+    receiver.start = [&](const Grid& grid, const v1::VolumeHeader& header) {
+      started = grid;
+      EXPECT_EQ(header.job_id(), "job-7");
+      EXPECT_TRUE(order.empty());
+      return Status::Ok();
+    };
+    receiver.slab = [&](uint32_t x, const BitVolume& slab) {
+      EXPECT_EQ(slab.dims(), glm::uvec3(1, d.y, d.z));
+      received.OrAt(slab, glm::uvec3(x, 0, 0));
+      order.push_back(x);
+      return Status::Ok();
+    };
+    v1::VoxelizeOptions options;
+    const StatusOr<RemoteResult> result =
+        client_->VoxelizeStreamed(std::string_view("draco"), options, receiver, milliseconds(10000));
+    std::vector<uint32_t> expected(d.x);
+    for (uint32_t x = 0; x < d.x; ++x) expected[x] = x;
+    EXPECT_EQ(order, expected);
+    EXPECT_EQ(received, service_.volume());
+    EXPECT_EQ(started.dims, d);
+    if (reply == Reply::kGood) {
+      ASSERT_TRUE(result.ok()) << result.status().ToString();
+      EXPECT_EQ(result->volume.word_count(), 0u);
+      EXPECT_EQ(result->summary.solid_voxels(), service_.volume().Count());
+    } else {
+      EXPECT_EQ(result.status().code(), StatusCode::kInternal);
+      EXPECT_NE(result.status().message().find("checksum mismatch"), std::string::npos);
+    }
+  }
+}
+
+TEST_F(VoxelizerClientTest, StreamedCallStopsAtTheReceiversError) {
+  service_.reply = Reply::kGood;
+  int slabs = 0;
+  SlabReceiver receiver;
+  receiver.slab = [&](uint32_t x, const BitVolume&) {
+    ++slabs;
+    return x == 4 ? Internal("disk full") : Status::Ok();
+  };
+  const StatusOr<RemoteResult> result = client_->VoxelizeStreamed(
+      std::string_view("draco"), v1::VoxelizeOptions(), receiver, milliseconds(10000));
+  EXPECT_EQ(result.status().code(), StatusCode::kInternal);
+  EXPECT_EQ(result.status().message(), "disk full");
+  EXPECT_EQ(slabs, 5);
+}
+
 TEST_F(VoxelizerClientTest, GetServerInfoReturnsTheServersAnswer) {
   const StatusOr<v1::ServerInfo> info = client_->GetServerInfo(milliseconds(5000));
   ASSERT_TRUE(info.ok()) << info.status().ToString();

@@ -1,4 +1,4 @@
-#include "server/volume_chunker.h"
+#include "server/slab_chunker.h"
 
 #include <random>
 
@@ -15,14 +15,19 @@ BitVolume RandomVolume(glm::uvec3 dims, double density, uint32_t seed) {
   return testing::RandomVolume(dims, seed, density);
 }
 
-// Reassembles the pieces as a client would and checks the wire rules on the way.
+// Feeds the slabs of `source` one at a time, reassembles the pieces as a client would and
+// checks the wire rules on the way.
 BitVolume Reassemble(const BitVolume& source, size_t max_bytes, size_t* pieces) {
   BitVolume out(source.dims());
-  VolumeChunker chunker(&source, max_bytes);
+  SlabChunker chunker(max_bytes);
+  std::vector<RunsChunk> chunks;
+  for (uint32_t x = 0; x < source.dims().x; ++x)
+    if (auto chunk = chunker.Add(x, EncodeRuns(source, x, x + 1))) chunks.push_back(std::move(*chunk));
+  if (auto chunk = chunker.Flush()) chunks.push_back(std::move(*chunk));
+  EXPECT_FALSE(chunker.Flush().has_value());
   uint32_t next = 0;
   *pieces = 0;
-  while (!chunker.done()) {
-    RunsChunk chunk = chunker.Next();
+  for (RunsChunk& chunk : chunks) {
     ++*pieces;
     EXPECT_EQ(chunk.x_begin, next);
     EXPECT_LT(chunk.x_begin, chunk.x_end);
@@ -41,7 +46,7 @@ BitVolume Reassemble(const BitVolume& source, size_t max_bytes, size_t* pieces) 
   return out;
 }
 
-TEST(VolumeChunkerTest, PiecesCoverWholeSlabsAndDecodeToTheVolume) {
+TEST(SlabChunkerTest, PiecesCoverWholeSlabsAndDecodeToTheVolume) {
   for (double density : {0.0, 0.02, 0.5, 0.98, 1.0}) {
     const BitVolume v = RandomVolume({23, 70, 9}, density, 3);
     for (size_t max_bytes : {size_t(1), size_t(64), size_t(700), size_t(1) << 20}) {
@@ -57,7 +62,7 @@ TEST(VolumeChunkerTest, PiecesCoverWholeSlabsAndDecodeToTheVolume) {
   }
 }
 
-TEST(VolumeChunkerTest, JoinsRunsAcrossSlabSeams) {
+TEST(SlabChunkerTest, JoinsRunsAcrossSlabSeams) {
   std::vector<uint32_t> into = {0, 5};   // ends solid
   AppendSlabRuns({0, 3, 2}, &into);      // starts solid
   EXPECT_EQ(into, (std::vector<uint32_t>{0, 8, 2}));

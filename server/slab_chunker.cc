@@ -1,9 +1,6 @@
-#include "server/volume_chunker.h"
+#include "server/slab_chunker.h"
 
-#include <cassert>
 #include <limits>
-
-#include "common/rle.h"
 
 namespace voxel::server {
 namespace {
@@ -39,39 +36,32 @@ void AppendSlabRuns(const std::vector<uint32_t>& slab, std::vector<uint32_t>* in
   for (size_t i = 0; i < slab.size(); ++i) PushRun(i % 2 == 1, slab[i], into);
 }
 
-VolumeChunker::VolumeChunker(const BitVolume* volume, size_t max_bytes)
-    : volume_(volume), max_bytes_(max_bytes == 0 ? 1 : max_bytes) {}
+SlabChunker::SlabChunker(size_t max_bytes) : max_bytes_(max_bytes == 0 ? 1 : max_bytes) {}
 
-RunsChunk VolumeChunker::Next() {
-  assert(!done());
-  RunsChunk chunk;
-  size_t bytes = 0;
-  if (!pending_.empty()) {
-    chunk.x_begin = next_x_ - 1;
-    chunk.runs = std::move(pending_);
-    bytes = pending_bytes_;
-    pending_.clear();
+std::optional<RunsChunk> SlabChunker::Add(uint32_t x, std::vector<uint32_t> slab_runs) {
+  const size_t slab_bytes = PackedBytes(slab_runs);
+  std::optional<RunsChunk> done;
+  if (open_ && open_bytes_ + slab_bytes <= max_bytes_) {
+    AppendSlabRuns(slab_runs, &open_->runs);
+    open_->x_end = x + 1;
+    open_bytes_ += slab_bytes;
   } else {
-    chunk.x_begin = next_x_;
-    chunk.runs = EncodeRuns(*volume_, next_x_, next_x_ + 1);
-    bytes = PackedBytes(chunk.runs);
-    ++next_x_;
+    done = std::move(open_);
+    open_ = RunsChunk{x, x + 1, std::move(slab_runs)};
+    open_bytes_ = slab_bytes;
   }
-  chunk.x_end = next_x_;
-  while (next_x_ < volume_->dims().x && bytes < max_bytes_) {
-    std::vector<uint32_t> slab = EncodeRuns(*volume_, next_x_, next_x_ + 1);
-    const size_t slab_bytes = PackedBytes(slab);
-    ++next_x_;
-    if (bytes + slab_bytes > max_bytes_) {  // starts the next piece instead
-      pending_ = std::move(slab);
-      pending_bytes_ = slab_bytes;
-      break;
-    }
-    AppendSlabRuns(slab, &chunk.runs);
-    bytes += slab_bytes;
-    chunk.x_end = next_x_;
+  // A full piece takes no more slabs: it leaves now rather than with the next one.
+  if (open_bytes_ >= max_bytes_ && !done) {
+    done = std::move(open_);
+    open_.reset();
   }
-  return chunk;
+  return done;
+}
+
+std::optional<RunsChunk> SlabChunker::Flush() {
+  std::optional<RunsChunk> done = std::move(open_);
+  open_.reset();
+  return done;
 }
 
 }  // namespace voxel::server
