@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -14,6 +15,7 @@
 #include "common/grid.h"
 #include "common/json_dump.h"
 #include "gpu/backend_factory.h"
+#include "gpu/job_memory.h"
 #include "gpu/option_names.h"
 #include "gpu/voxelizer.h"
 #include "io/mesh_loading.h"
@@ -81,6 +83,10 @@ int main(int argc, char** argv) {
                         "one pass per group");
   app.add_flag_function("--pass-by-pass", [&](int64_t) { backend_options.cpu_sweep = false; },
                         "CPU backend: whole volumes per pass, as the GL backend (for comparison)");
+  bool streamed = false;
+  app.add_flag("--streamed", streamed,
+               "hand the slabs to a sink that drops them, as the server does, instead of\n"
+               "returning the volume (no max_voxels); also prints the memory estimate");
   app.add_flag("--json", json, "one JSON object on stdout");
   try {
     app.parse(argc, argv);
@@ -89,21 +95,36 @@ int main(int argc, char** argv) {
     return e.get_exit_code() == 0 ? help : 2;
   }
 
+  if (streamed) grid_options.max_voxels = ~uint64_t(0);
   StatusOr<Mesh> mesh = io::LoadMesh(path);
   if (!mesh.ok()) return std::fprintf(stderr, "%s\n", mesh.status().ToString().c_str()), 1;
   StatusOr<Grid> grid = FitGrid(TriangleBounds(*mesh), grid_options);
   if (!grid.ok()) return std::fprintf(stderr, "%s\n", grid.status().ToString().c_str()), 1;
   StatusOr<std::unique_ptr<gpu::SliceBackend>> backend = gpu::CreateBackend(backend_options);
   if (!backend.ok()) return std::fprintf(stderr, "%s\n", backend.status().ToString().c_str()), 1;
+  gpu::EngineMemory engine_memory;
+  engine_memory.sweep = backend.value()->RendersWholeSolid();
+  engine_memory.threads = backend_options.cpu_threads != 0 ? unsigned(backend_options.cpu_threads)
+                                                          : std::max(1u, std::thread::hardware_concurrency());
+  const double estimate_mib =
+      double(gpu::EstimateEngineBytes(*mesh, *grid, options, engine_memory)) / (1 << 20);
   gpu::Voxelizer voxelizer(std::move(backend).value());
 
   std::map<std::string, std::vector<double>> stages;
   double cold_ms = 0.0;
   gpu::VoxelizeStats last;
   for (int run = 0; run <= repeat; ++run) {
-    StatusOr<gpu::VoxelizeResult> r = voxelizer.Voxelize(*mesh, *grid, options, gpu::CancelToken());
-    if (!r.ok()) return std::fprintf(stderr, "%s\n", r.status().ToString().c_str()), 1;
-    last = r->stats;
+    if (streamed) {
+      StatusOr<gpu::VoxelizeStats> s = voxelizer.VoxelizeSlabs(
+          *mesh, *grid, options, gpu::CancelToken(),
+          [](uint32_t, const BitVolume&) { return Status::Ok(); });
+      if (!s.ok()) return std::fprintf(stderr, "%s\n", s.status().ToString().c_str()), 1;
+      last = s.value();
+    } else {
+      StatusOr<gpu::VoxelizeResult> r = voxelizer.Voxelize(*mesh, *grid, options, gpu::CancelToken());
+      if (!r.ok()) return std::fprintf(stderr, "%s\n", r.status().ToString().c_str()), 1;
+      last = r->stats;
+    }
     if (run == 0) {
       cold_ms = last.stage_ms["total"];
       continue;
@@ -130,6 +151,8 @@ int main(int argc, char** argv) {
         {"cold_ms", Thousandths(cold_ms)},
         {"median_ms", median},
         {"peak_rss_mib", Thousandths(peak_rss_mib)},
+        {"estimate_mib", Thousandths(estimate_mib)},
+        {"streamed", streamed},
     };
     std::printf("%s\n", DumpJson(report).c_str());
   } else {
@@ -139,7 +162,8 @@ int main(int argc, char** argv) {
                 last.passes[1], last.passes[2], (unsigned long long)last.solid_voxels);
     std::printf("  cold %.2f ms; median of %d warm runs:", cold_ms, repeat);
     for (const auto& [stage, values] : stages) std::printf(" %s %.2f", stage.c_str(), Median(values));
-    std::printf(" (ms); peak RSS %.1f MiB\n", peak_rss_mib);
+    std::printf(" (ms); peak RSS %.1f MiB; engine estimate %.1f MiB%s\n", peak_rss_mib,
+                estimate_mib, streamed ? " (streamed, no volume)" : " (plus the returned volume)");
   }
   return 0;
 }

@@ -12,6 +12,7 @@ add_library(voxel_engine STATIC
   pass_plan.cc
   vote.cc
   voxelizer.cc
+  job_memory.cc
   cpu/column_raster.cc
   cpu/cpu_slice_backend.cc
   cpu/cpu_surface.cc

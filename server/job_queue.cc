@@ -1,13 +1,21 @@
 #include "server/job_queue.h"
 
+#include <algorithm>
+
+#include "server/mesh_decoding.h"
+
 #include <string>
 
 #include "gpu/voxelizer.h"
 
 namespace voxel::server {
 
-uint64_t EstimateJobBytes(const Grid& grid, uint64_t upload_bytes, uint64_t mesh_bytes) {
-  return gpu::JobVolumeBytes(grid) + upload_bytes + mesh_bytes;
+uint64_t EstimateJobBytes(const Mesh& mesh, const Grid& grid, const gpu::VoxelizeOptions& options,
+                          const gpu::EngineMemory& engine, uint64_t upload_bytes,
+                          uint64_t reply_buffer_bytes) {
+  const uint64_t mesh_bytes = MeshBytes(mesh);
+  const uint64_t reply = std::min(reply_buffer_bytes, grid.VoxelCount() * 4 + 64);
+  return gpu::EstimateEngineBytes(mesh, grid, options, engine) + upload_bytes + mesh_bytes + reply;
 }
 
 JobQueue::Ticket::~Ticket() {

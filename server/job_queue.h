@@ -6,7 +6,7 @@
 // otherwise Admit answers RESOURCE_EXHAUSTED at once (the client should back off), so a burst
 // never turns into unbounded waiting or memory. A ticket walks queued -> running -> done:
 // the slot is freed when the job leaves its worker, but the memory stays reserved until the
-// ticket dies, because the finished volume is still held while it streams to the client.
+// ticket dies, because the reply may still be held while it streams to the client.
 //
 // Thread safety: all methods, and a ticket's, may be called from any thread. The JobQueue must
 // outlive its tickets.
@@ -18,6 +18,8 @@
 #include <mutex>
 
 #include "common/grid.h"
+#include "common/mesh.h"
+#include "gpu/job_memory.h"
 #include "common/status.h"
 
 namespace voxel::server {
@@ -28,9 +30,13 @@ struct AdmissionLimits {
   uint64_t memory_budget_bytes = uint64_t(8) << 30;
 };
 
-// The working memory a job of this grid and mesh is expected to need: the engine holds about
-// a dozen bit volumes of the grid at once, plus the upload and the decoded mesh.
-uint64_t EstimateJobBytes(const Grid& grid, uint64_t upload_bytes, uint64_t mesh_bytes);
+// The memory a job is expected to need while admitted: what the engine holds at its peak
+// (gpu/job_memory.h: O(surface) under the CPU sweep, a dozen bit volumes otherwise), the upload
+// and the decoded mesh, and its reply buffer (at most `reply_buffer_bytes`, and never more than
+// 4 bytes a voxel, a run per voxel).
+uint64_t EstimateJobBytes(const Mesh& mesh, const Grid& grid, const gpu::VoxelizeOptions& options,
+                          const gpu::EngineMemory& engine, uint64_t upload_bytes,
+                          uint64_t reply_buffer_bytes);
 
 class JobQueue {
  public:

@@ -33,7 +33,7 @@ struct RequestOptions {
 
 struct RequestLimits {
   uint32_t max_resolution = 4096;
-  uint64_t max_voxels = uint64_t(1) << 31;
+  uint64_t max_voxels = uint64_t(1) << 36;  // 4096^3: memory admission is the real bound
 };
 
 struct ValidatedOptions {

@@ -1,5 +1,8 @@
 #include "server/server.h"
 
+#include <algorithm>
+#include <thread>
+
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/spdlog.h>
@@ -31,6 +34,7 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   gpu::ContextPoolOptions pool_options;
   pool_options.workers = config.workers;
   pool_options.backend = config.backend;
+  const bool own_backends = !hooks.make_backend;
   pool_options.make_backend = std::move(hooks.make_backend);
   ASSIGN_OR_RETURN(server->pool_, gpu::ContextPool::Create(pool_options));
   std::string devices;
@@ -57,6 +61,14 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   state.stream_limits.chunk_bytes = hooks.chunk_bytes ? hooks.chunk_bytes : kDefaultChunkBytes;
   state.stream_limits.buffer_bytes = config.reply_buffer_bytes;
   state.stream_limits.stall_timeout = config.reply_stall_timeout;
+  // The sweep's model only where every worker runs our own CPU backend with its sweep.
+  const std::vector<std::string> renderers = server->pool_->Renderers();
+  state.engine_memory.sweep =
+      own_backends && config.backend.cpu_sweep &&
+      std::all_of(renderers.begin(), renderers.end(), [](const std::string& r) { return r == "cpu"; });
+  state.engine_memory.threads = config.backend.cpu_threads != 0
+                                    ? unsigned(config.backend.cpu_threads)
+                                    : std::max(1u, std::thread::hardware_concurrency());
   state.pool = server->pool_.get();
   state.queue = server->queue_.get();
   state.calls = &server->calls_;

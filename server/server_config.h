@@ -38,7 +38,7 @@ struct ServerConfig {
   // Limits: over one, a request is refused (see the proto for which code).
   uint64_t max_upload_bytes = uint64_t(256) << 20;  // Draco bytes per request
   uint32_t max_resolution = 4096;                   // voxels along any axis
-  uint64_t max_voxels = uint64_t(1) << 31;          // voxels per grid
+  uint64_t max_voxels = uint64_t(1) << 36;          // voxels per grid (4096^3)
   uint64_t max_triangles = 50'000'000;              // triangles per mesh
   // Estimated bytes of all admitted jobs together (grid volumes, mesh); see job_queue.h.
   uint64_t memory_budget_bytes = uint64_t(8) << 30;

@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "gpu/context_pool.h"
+#include "gpu/job_memory.h"
 #include "server/bearer_tokens.h"
 #include "server/call_registry.h"
 #include "server/job_queue.h"
@@ -20,7 +21,8 @@ struct ServiceState {
   RequestLimits request_limits;
   MeshLimits mesh_limits;
   uint64_t max_upload_bytes = 0;
-  SlabStreamLimits stream_limits;  // reply messages, buffer and stall bound (slab_stream.h)
+  SlabStreamLimits stream_limits;
+  gpu::EngineMemory engine_memory;  // which memory model admission applies (gpu/job_memory.h)  // reply messages, buffer and stall bound (slab_stream.h)
   gpu::ContextPool* pool = nullptr;
   JobQueue* queue = nullptr;
   CallRegistry* calls = nullptr;

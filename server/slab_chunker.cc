@@ -1,5 +1,6 @@
 #include "server/slab_chunker.h"
 
+#include <algorithm>
 #include <limits>
 
 namespace voxel::server {
@@ -36,24 +37,30 @@ void AppendSlabRuns(const std::vector<uint32_t>& slab, std::vector<uint32_t>* in
   for (size_t i = 0; i < slab.size(); ++i) PushRun(i % 2 == 1, slab[i], into);
 }
 
-SlabChunker::SlabChunker(size_t max_bytes) : max_bytes_(max_bytes == 0 ? 1 : max_bytes) {}
+constexpr size_t kFirstPieceBytes = 4096;
+
+SlabChunker::SlabChunker(size_t max_bytes)
+    : max_bytes_(max_bytes == 0 ? 1 : max_bytes),
+      piece_bytes_(std::min(max_bytes_, kFirstPieceBytes)) {}
 
 std::optional<RunsChunk> SlabChunker::Add(uint32_t x, std::vector<uint32_t> slab_runs) {
   const size_t slab_bytes = PackedBytes(slab_runs);
   std::optional<RunsChunk> done;
-  if (open_ && open_bytes_ + slab_bytes <= max_bytes_) {
+  if (open_ && open_bytes_ + slab_bytes <= piece_bytes_) {
     AppendSlabRuns(slab_runs, &open_->runs);
     open_->x_end = x + 1;
     open_bytes_ += slab_bytes;
   } else {
     done = std::move(open_);
+    if (done) piece_bytes_ = std::min(max_bytes_, piece_bytes_ * 2);
     open_ = RunsChunk{x, x + 1, std::move(slab_runs)};
     open_bytes_ = slab_bytes;
   }
   // A full piece takes no more slabs: it leaves now rather than with the next one.
-  if (open_bytes_ >= max_bytes_ && !done) {
+  if (open_bytes_ >= piece_bytes_ && !done) {
     done = std::move(open_);
     open_.reset();
+    piece_bytes_ = std::min(max_bytes_, piece_bytes_ * 2);
   }
   return done;
 }

@@ -1,6 +1,8 @@
 // Packs a reply's x slabs, handed over one at a time in x order, into VoxelRuns-sized pieces:
 // each piece covers whole x slabs, decodes on its own, and holds at most `max_bytes` of packed
 // varint runs unless a single slab needs more (a slab is the smallest piece the wire allows).
+// The first pieces are smaller (4 KiB, doubling up to `max_bytes`), so that the first slabs
+// leave as soon as they exist rather than after a whole piece of them.
 #pragma once
 
 #include <cstddef>
@@ -31,6 +33,7 @@ class SlabChunker {
 
  private:
   size_t max_bytes_;
+  size_t piece_bytes_;  // the open piece's limit: grows to max_bytes_
   std::optional<RunsChunk> open_;
   size_t open_bytes_ = 0;
 };

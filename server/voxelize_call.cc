@@ -151,10 +151,11 @@ void VoxelizeCall::StartJob() {
     return;
   }
   const uint64_t upload_bytes = upload_.size();
-  const uint64_t mesh_bytes = MeshBytes(decoded.value());
   bool retry_later = false;
-  StatusOr<std::shared_ptr<JobQueue::Ticket>> ticket =
-      state_.queue->Admit(EstimateJobBytes(grid.value(), upload_bytes, mesh_bytes), &retry_later);
+  StatusOr<std::shared_ptr<JobQueue::Ticket>> ticket = state_.queue->Admit(
+      EstimateJobBytes(decoded.value(), grid.value(), options->engine, state_.engine_memory,
+                       upload_bytes, state_.stream_limits.buffer_bytes),
+      &retry_later);
   if (!ticket.ok()) {
     // gRFC A6's trailer: clients retry after this pause; without it, RESOURCE_EXHAUSTED is final.
     if (retry_later) context_->AddTrailingMetadata("grpc-retry-pushback-ms", kRetryPushbackMs);

@@ -78,6 +78,7 @@ gtest_discover_tests(gl_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS tsan)
 add_executable(engine_tests
   gpu/context_pool_test.cc
   gpu/cpu/crossing_sweep_test.cc
+  gpu/job_memory_test.cc
   gpu/voxelizer_test.cc
 )
 target_link_libraries(engine_tests PRIVATE voxel_engine voxel_io voxel_test_shapes GTest::gtest_main)
@@ -163,6 +164,14 @@ add_test(NAME SoakShort
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/soak_test.sh ${CMAKE_BINARY_DIR}
                  ${CMAKE_SOURCE_DIR}/tests/data)
 set_tests_properties(SoakShort PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# The sweep's memory estimate against a fresh process's peak RSS (sanitizers change the RSS).
+if(NOT VOXEL_SANITIZE)
+  add_test(NAME StreamedPeakRssWithinEstimate
+           COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/gpu/streamed_peak_rss_test.py
+                   $<TARGET_FILE:engine_bench> ${CMAKE_CURRENT_SOURCE_DIR}/data/bunny.obj)
+  set_tests_properties(StreamedPeakRssWithinEstimate PROPERTIES TIMEOUT 120)
+endif()
 
 # The include rules of docs/architecture.md (server never includes client/, gpu/ no gRPC, ...),
 # on this tree and on copies that each break one rule.

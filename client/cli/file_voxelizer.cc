@@ -29,6 +29,7 @@ struct FileVoxelizer::Voxelized {
   std::string upload;  // remote: bytes and quantization
   std::vector<std::pair<std::string, double>> stage_ms;  // in the order they happened
   bool written = false;  // the outputs were written while voxelizing (streamed binvox)
+  double first_runs_ms = -1.0;  // remote: when the first slabs arrived, from the call's start
 };
 
 namespace {
@@ -62,6 +63,8 @@ bool StreamsEveryOutput(const PlannedFile& file) {
     if (output.format != io::VolumeFormat::kBinvox) return false;
   return !file.outputs.empty();
 }
+
+constexpr uint64_t kStreamedMaxVoxels = uint64_t(1) << 36;  // 4096^3
 
 // The binvox writers of one file's outputs, fed slab by slab; nothing is left on disk unless
 // Finish succeeds.
@@ -123,7 +126,11 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunLocal(const PlannedFile& fi
   Clock::time_point t = Clock::now();
   ASSIGN_OR_RETURN(const Mesh mesh, io::LoadMesh(file.input));
   out.stage_ms.emplace_back("load", MsSince(t));
-  ASSIGN_OR_RETURN(out.grid, FitGrid(TriangleBounds(mesh), ToGridOptions(options_.job)));
+  GridOptions grid_options = ToGridOptions(options_.job);
+  // Streamed outputs hold one slab, not the volume: the grid is bounded by its axes alone (as
+  // the server's default --max-voxels is), not by the whole-volume limit.
+  if (StreamsEveryOutput(file)) grid_options.max_voxels = kStreamedMaxVoxels;
+  ASSIGN_OR_RETURN(out.grid, FitGrid(TriangleBounds(mesh), grid_options));
   ASSIGN_OR_RETURN(const gpu::Voxelizer* engine, EngineFor(worker));
   stage("voxelize", -1.0);
   gpu::CancelToken never;
@@ -223,6 +230,7 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunRemote(const PlannedFile& f
       out.passes = r.header.passes();
       out.solid = r.summary.solid_voxels();
       out.where = "server job " + r.header.job_id();
+      out.first_runs_ms = r.first_runs_ms;
       for (const auto& [name, ms] : r.summary.stage_ms()) out.stage_ms.emplace_back("server." + name, ms);
       return out;
     }
@@ -302,6 +310,7 @@ FileResult FileVoxelizer::Run(const PlannedFile& file, unsigned worker, const St
     nlohmann::ordered_json& ms = j["ms"] = nlohmann::ordered_json::object();
     for (const auto& [stage, stage_ms] : v.stage_ms) ms[stage] = Thousandths(stage_ms);
     ms["total"] = Thousandths(total_ms);
+    if (v.first_runs_ms >= 0) j["first_runs_ms"] = Thousandths(v.first_runs_ms);
     result.stats_json = DumpJson(j);
   }
   return result;

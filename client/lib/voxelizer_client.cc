@@ -59,6 +59,8 @@ class ReplyReader {
 
   uint32_t nx() const { return result_.grid.dims.x; }  // 0 before the header
 
+  void set_first_runs_ms(double ms) { result_.first_runs_ms = ms; }
+
   StatusOr<RemoteResult> Finish() && {
     if (!have_header_) return Internal("reply: the stream ended without a header");
     if (!have_summary_) return Internal("reply: the stream ended without a summary");
@@ -244,6 +246,7 @@ StatusOr<RemoteResult> VoxelizerClient::Call(std::string_view draco_bytes,
   if (chunk_bytes == 0) return InvalidArgument("chunk_bytes must be > 0");
   grpc::ClientContext context;
   Prepare(&context, deadline);
+  const auto call_start = std::chrono::steady_clock::now();
   auto stream = stub_->Voxelize(&context);
 
   // Upload everything before reading: the server reads the whole upload before it answers, so
@@ -276,6 +279,10 @@ StatusOr<RemoteResult> VoxelizerClient::Call(std::string_view draco_bytes,
       break;
     }
     if (response.has_progress()) report(response.progress().stage(), response.progress().fraction());
+    if (response.has_runs() && response.runs().x_begin() == 0) {
+      reader.set_first_runs_ms(std::chrono::duration<double, std::milli>(
+                                   std::chrono::steady_clock::now() - call_start).count());
+    }
     if (response.has_runs() && reader.nx() > 0)
       report("download", double(response.runs().x_end()) / double(reader.nx()));
   }

@@ -29,6 +29,8 @@ struct RemoteResult {
   Grid grid;  // from the header: dims, origin, voxel size
   voxelizer::v1::VolumeHeader header;
   voxelizer::v1::VolumeSummary summary;
+  // Milliseconds from the call's start to the first VoxelRuns: how soon a streamed reply began.
+  double first_runs_ms = -1.0;
 };
 
 // Called on the calling thread as the call moves on: ("upload", fraction of the bytes sent),

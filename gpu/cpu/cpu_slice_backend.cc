@@ -89,7 +89,9 @@ Status CpuSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const 
     const std::vector<glm::vec3> rounded = GridPositions(mesh, grid);
     positions_.assign(rounded.begin(), rounded.end());
   }
-  if (diff_.dims() != grid.dims) diff_ = BitVolume(grid.dims);
+  // The pass-by-pass scratch volumes are made when a pass needs them (RenderPass); a sweep job
+  // holds no volume of the grid, so none is kept from an earlier job either.
+  if (sweep_) diff_ = diff_entries_ = BitVolume();
   return Status::Ok();
 }
 
@@ -102,6 +104,7 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutp
   const uint32_t nu = dims[frame[0]], nv = dims[frame[1]], n = dims[frame[2]];
   const bool split = out.entries != nullptr;
   // Toggles go straight into zeroed outputs; otherwise into scratch that is ORed in at the end.
+  if (!out.outputs_zero && diff_.dims() != dims) diff_ = BitVolume(dims);
   BitVolume& diff_all = out.outputs_zero ? *out.parity : diff_;
   BitVolume* diff_back = nullptr;
   if (!out.outputs_zero) diff_.Clear();
@@ -179,7 +182,11 @@ Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, bool leak_a
   for (int axis = 0; axis < 3; ++axis)
     if (axes[axis]) (*draws)[axis] += uint32_t(plan_->passes.size());
   SweepTimes times;
-  RETURN_IF_ERROR(SweepSolid(input, spec, cancel, sweep_workspace_.get(), rows, &times));
+  const Status swept = SweepSolid(input, spec, cancel, sweep_workspace_.get(), rows, &times);
+  last_sweep_bytes_ = sweep_workspace_->bytes();
+  // Warm buffers make the next job's sweep faster, but a huge grid's are given back.
+  sweep_workspace_->Trim(kKeptSweepBytes);
+  RETURN_IF_ERROR(swept);
   // The stages keep the pass-by-pass names: drawing is collecting the crossings, and resolving
   // the columns is where the vote happens.
   (*stage_ms)["draw"] = times.crossings_ms;

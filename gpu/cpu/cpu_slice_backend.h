@@ -41,6 +41,11 @@ class CpuSliceBackend final : public SliceBackend {
   // false: the engine drives RenderPass pass by pass (the GL backend's path), for comparison.
   void set_sweep(bool sweep) { sweep_ = sweep; }
 
+  // The sweep buffers' bytes at the end of the last RenderSolid, before Trim (the job's peak
+  // of them), and the most kept between jobs.
+  uint64_t last_sweep_bytes() const { return last_sweep_bytes_; }
+  static constexpr uint64_t kKeptSweepBytes = uint64_t(256) << 20;
+
   // When set, voxels whose value hinges on a near-tie are ORed into *ties per axis render (a
   // depth near-tie marks its voxel, a coverage tie its whole column). For tests.
   void set_tie_sink(BitVolume* ties) { tie_sink_ = ties; }
@@ -55,6 +60,7 @@ class CpuSliceBackend final : public SliceBackend {
   BitVolume diff_, diff_entries_;     // per-pass toggles before the prefix XOR
   BitVolume* tie_sink_ = nullptr;
   bool sweep_ = true;
+  uint64_t last_sweep_bytes_ = 0;
   std::unique_ptr<SweepWorkspace> sweep_workspace_ = std::make_unique<SweepWorkspace>();
 };
 

@@ -278,6 +278,28 @@ struct SweepWorkspace::Buffers {
 SweepWorkspace::SweepWorkspace() : buffers(std::make_unique<Buffers>()) {}
 SweepWorkspace::~SweepWorkspace() = default;
 
+namespace {
+template <typename Vector>
+uint64_t CapacityBytes(const Vector& v) {
+  return uint64_t(v.capacity()) * sizeof(typename Vector::value_type);
+}
+}  // namespace
+
+uint64_t SweepWorkspace::bytes() const {
+  uint64_t total = CapacityBytes(buffers->x_leak) + CapacityBytes(buffers->x_toggles.offsets) +
+                   CapacityBytes(buffers->x_toggles.toggles);
+  for (const auto& part : buffers->x_toggles.parts) total += CapacityBytes(part);
+  for (const AxisCrossings& axis : buffers->axes) {
+    total += CapacityBytes(axis.offsets) + CapacityBytes(axis.crossings);
+    for (const auto& part : axis.parts) total += CapacityBytes(part);
+  }
+  return total;
+}
+
+void SweepWorkspace::Trim(uint64_t keep_bytes) {
+  if (bytes() > keep_bytes) buffers = std::make_unique<Buffers>();
+}
+
 Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken& cancel,
                   SweepWorkspace* workspace, const SolidRowSink& sink, SweepTimes* times) {
   const Clock::time_point start = Clock::now();
@@ -321,6 +343,8 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     ParallelForChunks(d.z, in.threads, 16, [&](size_t chunk, size_t zb, size_t ze) {
       ColumnResolver resolver(plan, tables, 0, d.x, split_open);
       auto& part = parts[chunk];
+      // At most two toggles a crossing (its own and its group's box end): reserved, not grown.
+      part.reserve(2 * size_t(axes[0].offsets[ze * d.y] - axes[0].offsets[zb * d.y]) + 1024);
       for (uint32_t z = uint32_t(zb); z < ze; ++z)
         for (uint32_t y = 0; y < d.y; ++y) {
           const uint32_t key = y + d.y * z;

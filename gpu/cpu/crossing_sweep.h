@@ -60,6 +60,12 @@ class SweepWorkspace {
   SweepWorkspace(const SweepWorkspace&) = delete;
   SweepWorkspace& operator=(const SweepWorkspace&) = delete;
 
+  // Bytes the buffers hold now (their capacities): after a job, what it reached.
+  uint64_t bytes() const;
+  // Frees the buffers when they hold more than `keep_bytes`: a worker keeps at most that much
+  // between jobs.
+  void Trim(uint64_t keep_bytes);
+
   struct Buffers;
   std::unique_ptr<Buffers> buffers;
 };

@@ -40,8 +40,14 @@ r = json.loads(open(sys.argv[1], "rb").read().decode("utf-8"))
 assert r["input"].endswith("caf\ufffd.obj"), r["input"]
 assert r["dims"][0] == 16 or max(r["dims"]) == 16, r["dims"]
 assert r["solid_voxels"] > 0 and r["ms"]["total"] > 0 and r["attempts"] == 1, r
+# binvox alone streams: written as the slabs arrived, the first of them before the call ended.
+assert "write" in r["ms"] and 0 < r["first_runs_ms"] <= r["ms"]["remote"], r
 ' "$work/stats"; then
   echo "FAIL: --stats did not print the expected JSON: $(cat "$work/stats")"; fail=1
 fi
-if [ $fail = 0 ]; then echo "5 passed, 0 failed"; else echo "e2e failed"; fi
+# The streamed binvox from the server is the file --local writes.
+"$build/client/voxelize" "$odd" -o "$work/odd-local.binvox" -r 16 --local --quiet &&
+  cmp "$work/odd.binvox" "$work/odd-local.binvox" ||
+  { echo "FAIL: the server's streamed binvox differs from --local's"; fail=1; }
+if [ $fail = 0 ]; then echo "6 passed, 0 failed"; else echo "e2e failed"; fi
 exit $fail

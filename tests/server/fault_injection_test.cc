@@ -496,11 +496,14 @@ TEST(FaultInjectionTest, ClientKilledMidStreamGivesBackItsSlotAndMemory) {
   ASSERT_TRUE(grid.ok());
   // Room for one such job, not two: a second is admitted only once the first gives its
   // reservation back, which it keeps while its volume streams.
-  const uint64_t estimate = EstimateJobBytes(grid.value(), plates.size(), MeshBytes(mesh.value()));
   ServerConfig config = TestConfig(1, 4);
-  config.memory_budget_bytes = estimate * 3 / 2;
   // Room for the whole reply: the worker finishes and the reply waits in the server's buffer.
   config.reply_buffer_bytes = uint64_t(1) << 30;
+  // The gated backend is not the sweep: the volume model applies.
+  const uint64_t estimate = EstimateJobBytes(mesh.value(), grid.value(), gpu::VoxelizeOptions(),
+                                             gpu::EngineMemory{}, plates.size(),
+                                             config.reply_buffer_bytes);
+  config.memory_budget_bytes = estimate * 3 / 2;
   auto gate = std::make_shared<Gate>();
   ServerHooks hooks = GatedHooks(gate);
   hooks.chunk_bytes = 4096;

@@ -1,4 +1,5 @@
 #include "server/job_queue.h"
+#include "server/mesh_decoding.h"
 
 #include <thread>
 #include <vector>
@@ -52,11 +53,25 @@ TEST(JobQueueTest, AJobOverTheWholeBudgetSaysSo) {
   EXPECT_NE(t.status().message().find("coarser grid"), std::string::npos);
 }
 
-TEST(JobQueueTest, EstimateGrowsWithTheGridAndTheMesh) {
+TEST(JobQueueTest, EstimateAddsTheUploadTheMeshAndTheReplyToTheEngine) {
+  Mesh mesh;
+  mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  mesh.triangles = {{0, 1, 2}};
   Grid grid;
   grid.dims = {100, 100, 100};
-  EXPECT_EQ(EstimateJobBytes(grid, 0, 0), 125000u * 12);
-  EXPECT_EQ(EstimateJobBytes(grid, 10, 20), 125000u * 12 + 30);
+  grid.voxel_size = 0.01;
+  const gpu::VoxelizeOptions options;
+  const gpu::EngineMemory volumes;  // the volume model
+  const uint64_t engine = gpu::EstimateEngineBytes(mesh, grid, options, volumes);
+  EXPECT_GE(engine, 125000u * 12);
+  EXPECT_EQ(EstimateJobBytes(mesh, grid, options, volumes, 0, 0), engine + MeshBytes(mesh));
+  EXPECT_EQ(EstimateJobBytes(mesh, grid, options, volumes, 10, 1000),
+            engine + MeshBytes(mesh) + 10 + 1000);
+  // The reply buffer counts at most 4 bytes a voxel (and a little).
+  grid.dims = {2, 2, 2};
+  EXPECT_EQ(EstimateJobBytes(mesh, grid, options, volumes, 0, uint64_t(1) << 30) -
+                EstimateJobBytes(mesh, grid, options, volumes, 0, 0),
+            8u * 4 + 64);
 }
 
 TEST(JobQueueTest, ConcurrentAdmissionNeverExceedsCapacity) {

@@ -56,10 +56,31 @@ TEST(SlabChunkerTest, PiecesCoverWholeSlabsAndDecodeToTheVolume) {
         EXPECT_EQ(pieces, 23u);  // never less than one slab per piece
       }
       if (max_bytes == (size_t(1) << 20)) {
-        EXPECT_EQ(pieces, 1u);
+        EXPECT_LE(pieces, 4u);  // 4 KiB, 8 KiB, ... for the ~14 KB of runs
       }
     }
   }
+}
+
+// The first piece leaves after 4 KiB of runs, however large pieces may be: the client gets the
+// first slabs soon; later pieces double up to the limit.
+TEST(SlabChunkerTest, FirstPiecesAreSmallThenGrowToTheLimit) {
+  const BitVolume v = RandomVolume({400, 64, 16}, 0.5, 11);  // ~510 bytes of runs a slab
+  SlabChunker chunker(size_t(64) << 10);
+  std::vector<size_t> sizes;
+  for (uint32_t x = 0; x < v.dims().x; ++x) {
+    if (auto chunk = chunker.Add(x, EncodeRuns(v, x, x + 1))) {
+      size_t bytes = 0;
+      for (uint32_t r : chunk->runs) bytes += VarintBytes(r);
+      sizes.push_back(bytes);
+    }
+  }
+  ASSERT_GE(sizes.size(), 6u);
+  EXPECT_LE(sizes[0], 4096u);
+  EXPECT_GT(sizes[0], 3000u);
+  for (size_t i = 1; i < 5; ++i) EXPECT_GT(sizes[i], sizes[i - 1]) << i;
+  EXPECT_LE(sizes[5], size_t(64) << 10);
+  EXPECT_GT(sizes[5], size_t(60) << 10);
 }
 
 TEST(SlabChunkerTest, JoinsRunsAcrossSlabSeams) {

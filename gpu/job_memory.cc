@@ -1,0 +1,87 @@
+#include "gpu/job_memory.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glm/common.hpp>
+
+
+namespace voxel::gpu {
+namespace {
+
+// The sweep's bytes per element (crossing_sweep.cc): a crossing is 8 bytes once sorted and 12
+// in its thread's unsorted part, which push_back grows by doubling (up to 2x its size).
+constexpr double kBytesPerCrossing = 8.0 + 12.0 * 2.0;
+constexpr double kBytesPerXToggle = 8.0 + 12.0 * 2.0;
+constexpr double kBytesPerColumn = 4.0;  // offsets
+
+// The job's window in voxels: the mesh's voxel box and one voxel more (as Voxelizer crops).
+glm::dvec3 WindowDims(const Mesh& mesh, const Grid& grid, glm::dvec3* lo_out) {
+  glm::dvec3 lo(1e300), hi(-1e300);
+  for (const glm::vec3& p : mesh.positions) {
+    const glm::dvec3 g = (glm::dvec3(p) - grid.origin) / grid.voxel_size;
+    lo = glm::min(lo, g);
+    hi = glm::max(hi, g);
+  }
+  const glm::dvec3 dims(grid.dims);
+  lo = glm::clamp(glm::floor(lo) - 1.0, glm::dvec3(0), dims);
+  hi = glm::clamp(glm::ceil(hi) + 1.0, glm::dvec3(0), dims);
+  *lo_out = lo;
+  return glm::max(hi - lo, glm::dvec3(0));
+}
+
+}  // namespace
+
+double ExpectedColumns(const glm::dvec3 (&p)[3], int axis) {
+  const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+  const double area =
+      std::abs((p[1][u] - p[0][u]) * (p[2][v] - p[0][v]) - (p[1][v] - p[0][v]) * (p[2][u] - p[0][u])) / 2.0;
+  const double lo_u = std::min({p[0][u], p[1][u], p[2][u]}), hi_u = std::max({p[0][u], p[1][u], p[2][u]});
+  const double lo_v = std::min({p[0][v], p[1][v], p[2][v]}), hi_v = std::max({p[0][v], p[1][v], p[2][v]});
+  const double box = std::max(0.0, std::floor(hi_u - 0.5) - std::ceil(lo_u - 0.5) + 1) *
+                     std::max(0.0, std::floor(hi_v - 0.5) - std::ceil(lo_v - 0.5) + 1);
+  return std::min(box, area);
+}
+
+std::array<uint64_t, 3> EstimateCrossings(const Mesh& mesh, const Grid& grid) {
+  std::array<double, 3> columns{0, 0, 0};
+  const double scale = 1.0 / grid.voxel_size;
+  for (const glm::uvec3& t : mesh.triangles) {
+    glm::dvec3 p[3];
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] >= mesh.positions.size()) return {0, 0, 0};  // not a mesh the engine takes
+      p[k] = (glm::dvec3(mesh.positions[t[k]]) - grid.origin) * scale;
+    }
+    for (int axis = 0; axis < 3; ++axis) columns[axis] += ExpectedColumns(p, axis);
+  }
+  // The sum of many such counts strays little from its mean; the margin covers the rest.
+  constexpr double kMargin = 1.1;
+  return {uint64_t(std::ceil(columns[0] * kMargin)), uint64_t(std::ceil(columns[1] * kMargin)),
+          uint64_t(std::ceil(columns[2] * kMargin))};
+}
+
+uint64_t EstimateEngineBytes(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options,
+                             const EngineMemory& engine) {
+  // The prepared mesh (welded copy, groups) and the backend's positions in grid units.
+  const double prep = double(mesh.positions.size()) * (sizeof(glm::vec3) + sizeof(glm::dvec3)) +
+                      double(mesh.triangles.size()) * (sizeof(glm::uvec3) + 2 * sizeof(uint32_t));
+  if (!engine.sweep || options.mode != Mode::kSolid) return JobVolumeBytes(grid) + uint64_t(prep);
+
+  glm::dvec3 lo;
+  const glm::dvec3 w = WindowDims(mesh, grid, &lo);
+  const std::array<uint64_t, 3> crossings = EstimateCrossings(mesh, grid);
+  double bytes = prep;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    bytes += kBytesPerColumn * (w[u] * w[v] + 1) + kBytesPerCrossing * double(crossings[axis]);
+  }
+  bytes += kBytesPerXToggle * double(crossings[0]);
+  // Per thread: 3 axes x 3 signals of slab planes, the X state, the output rows; and one
+  // slab of the full grid for the caller's sink.
+  const double plane = w.z * std::ceil(w.y / 64.0) * 8.0;
+  bytes += double(std::max(1u, engine.threads)) * plane * (9 + 3 + 1);
+  bytes += double(grid.dims.z) * std::ceil(double(grid.dims.y) / 64.0) * 8.0 * 2;
+  return uint64_t(std::ceil(bytes));
+}
+
+}  // namespace voxel::gpu

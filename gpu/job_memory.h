@@ -1,0 +1,43 @@
+// What one job is expected to hold at its peak, estimated from the mesh and grid before it
+// runs: the number admission (server/job_queue.h) reserves against the memory budget.
+//
+// Two engines, two models:
+// - The CPU backend's crossing sweep (gpu/cpu/crossing_sweep.h) on a solid job holds no volume
+//   of the grid: per axis the column offsets of the job's window and its crossings (each
+//   triangle covers its projected area in columns on average, never more than its projected
+//   bounding box holds), the X toggles, and each thread's slab planes. O(surface), not O(volume).
+// - Every other job (the GL backend, surface modes, the pass-by-pass CPU path) holds up to
+//   kMaxVolumesPerJob bit volumes of the grid (JobVolumeBytes).
+// Neither counts the caller's own output (a returned volume, a reply buffer): callers add it.
+// tests/gpu/job_memory_test.cc holds the sweep's estimate against the bytes it allocates.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include <glm/vec3.hpp>
+
+#include "common/grid.h"
+#include "common/mesh.h"
+#include "gpu/voxelizer.h"
+
+namespace voxel::gpu {
+
+struct EngineMemory {
+  bool sweep = false;  // the worker's backend renders the whole solid (RendersWholeSolid)
+  unsigned threads = 1;  // the sweep's threads
+};
+
+// Columns (centers at half-integers) a triangle, in grid units, covers along `axis`: its
+// projected area, the mean over its position, and never more than its projected bounding box
+// holds.
+double ExpectedColumns(const glm::dvec3 (&p)[3], int axis);
+
+// Columns each axis's crossings would number for `mesh` on `grid`'s window, summed over the
+// triangles, with a 10% margin.
+std::array<uint64_t, 3> EstimateCrossings(const Mesh& mesh, const Grid& grid);
+
+uint64_t EstimateEngineBytes(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options,
+                             const EngineMemory& engine);
+
+}  // namespace voxel::gpu

@@ -1,0 +1,106 @@
+// The engine's memory estimate (gpu/job_memory.h) against what a job really allocates: the
+// sweep's buffers after the job (their capacities, the job's peak of them), on analytic shapes
+// and the bundled bunny, at several resolutions.
+#include "gpu/job_memory.h"
+
+#include <memory>
+
+#include <gtest/gtest.h>
+
+#include "gpu/cpu/cpu_slice_backend.h"
+#include "gpu/voxelizer.h"
+#include "io/mesh_loading.h"
+#include "tests/support/shapes.h"
+
+namespace voxel::gpu {
+namespace {
+
+struct Case {
+  const char* name;
+  Mesh mesh;
+};
+
+std::vector<Case> Cases() {
+  std::vector<Case> cases;
+  cases.push_back({"sphere", MakeUvSphere({0, 0, 0}, 1.0, 96, 48)});
+  cases.push_back({"torus", MakeTorus({0.3, -0.2, 0.1}, 1.0, 0.3, 64, 32)});
+  Mesh plates = MakeBox({0, 0, 0}, {4, 0.2, 4});
+  AppendMesh(plates, MakeBoxWithoutFace({0, 1, 0}, {4, 1.3, 4}, BoxFace::kMaxY));  // open
+  cases.push_back({"plates", std::move(plates)});
+  StatusOr<Mesh> bunny = io::LoadMesh(std::string(VOXEL_TEST_DATA) + "/bunny.obj");
+  if (bunny.ok()) cases.push_back({"bunny", std::move(bunny).value()});
+  return cases;
+}
+
+TEST(JobMemoryTest, SweepEstimateBoundsWhatTheSweepAllocatesWithin2AndAHalfTimes) {
+  for (const Case& c : Cases()) {
+    for (uint32_t resolution : {64u, 200u, 512u}) {
+      GridOptions grid_options;
+      grid_options.resolution = resolution;
+      StatusOr<Grid> grid = FitGrid(TriangleBounds(c.mesh), grid_options);
+      ASSERT_TRUE(grid.ok());
+      for (unsigned threads : {1u, 2u}) {
+        auto backend = std::make_unique<CpuSliceBackend>(threads);
+        CpuSliceBackend* cpu = backend.get();
+        Voxelizer voxelizer(std::move(backend));
+        CancelToken never;
+        StatusOr<VoxelizeStats> stats = voxelizer.VoxelizeSlabs(
+            c.mesh, grid.value(), VoxelizeOptions(), never,
+            [](uint32_t, const BitVolume&) { return Status::Ok(); });
+        ASSERT_TRUE(stats.ok()) << stats.status().ToString();
+        const uint64_t allocated = cpu->last_sweep_bytes();
+        const uint64_t estimate =
+            EstimateEngineBytes(c.mesh, grid.value(), VoxelizeOptions(), {true, threads});
+        SCOPED_TRACE(std::string(c.name) + " at " + std::to_string(resolution) + ", " +
+                     std::to_string(threads) + " threads: allocated " + std::to_string(allocated) +
+                     " B, estimated " + std::to_string(estimate) + " B");
+        EXPECT_GT(allocated, 0u);
+        EXPECT_GE(estimate, allocated);
+        EXPECT_LE(double(estimate), 2.5 * double(allocated) + double(1 << 20));
+      }
+    }
+  }
+}
+
+// A grid far larger than the mesh (a cubic grid around a flat part) costs the window, not the
+// grid, under the sweep; the volume model still counts the grid.
+TEST(JobMemoryTest, SweepEstimateFollowsTheWindowNotTheGrid) {
+  const Mesh slab = MakeBox({0, 0, 0}, {4, 4, 0.1});
+  GridOptions grid_options;
+  grid_options.resolution = 512;
+  StatusOr<Grid> fitted = FitGrid(TriangleBounds(slab), grid_options);
+  ASSERT_TRUE(fitted.ok());
+  Grid cube = fitted.value();
+  cube.dims = glm::uvec3(512);
+  const uint64_t sweep = EstimateEngineBytes(slab, cube, VoxelizeOptions(), {true, 2});
+  const uint64_t sweep_fitted = EstimateEngineBytes(slab, fitted.value(), VoxelizeOptions(), {true, 2});
+  const uint64_t volumes = EstimateEngineBytes(slab, cube, VoxelizeOptions(), {false, 2});
+  EXPECT_GE(volumes, JobVolumeBytes(cube));
+  EXPECT_LT(double(sweep), 1.1 * double(sweep_fitted));  // the cube adds only a slab per thread
+  EXPECT_LT(sweep * 5, volumes);
+  VoxelizeOptions surface;
+  surface.mode = Mode::kSolidAndSurface;  // makes its volume even on the sweep backend
+  EXPECT_GE(EstimateEngineBytes(slab, cube, surface, {true, 2}), JobVolumeBytes(cube));
+}
+
+TEST(JobMemoryTest, CrossingsGrowWithTheSquareOfTheResolution) {
+  const Mesh sphere = MakeUvSphere({0, 0, 0}, 1.0, 64, 32);
+  std::array<uint64_t, 3> at[2];
+  for (int i = 0; i < 2; ++i) {
+    GridOptions grid_options;
+    grid_options.resolution = i == 0 ? 256 : 1024;
+    StatusOr<Grid> grid = FitGrid(TriangleBounds(sphere), grid_options);
+    ASSERT_TRUE(grid.ok());
+    at[i] = EstimateCrossings(sphere, grid.value());
+  }
+  for (int axis = 0; axis < 3; ++axis) {
+    // A sphere's shadow is pi r^2 columns, crossed twice: ~2 * pi * 128^2 at 256.
+    EXPECT_GT(at[0][axis], 2 * 3.1 * 128 * 128 * 1.1);
+    EXPECT_LT(at[0][axis], 2 * 3.2 * 128 * 128 * 1.1);
+    EXPECT_GT(at[1][axis], 15 * at[0][axis]);
+    EXPECT_LT(at[1][axis], 17 * at[0][axis]);
+  }
+}
+
+}  // namespace
+}  // namespace voxel::gpu
