@@ -15,6 +15,7 @@
 #include "common/grid.h"
 #include "common/json_dump.h"
 #include "gpu/backend_factory.h"
+#include "gpu/cpu/cpu_slice_backend.h"
 #include "gpu/job_memory.h"
 #include "gpu/option_names.h"
 #include "gpu/voxelizer.h"
@@ -108,6 +109,7 @@ int main(int argc, char** argv) {
                                                           : std::max(1u, std::thread::hardware_concurrency());
   const double estimate_mib =
       double(gpu::EstimateEngineBytes(*mesh, *grid, options, engine_memory)) / (1 << 20);
+  const auto* cpu = dynamic_cast<const gpu::CpuSliceBackend*>(backend.value().get());
   gpu::Voxelizer voxelizer(std::move(backend).value());
 
   std::map<std::string, std::vector<double>> stages;
@@ -152,6 +154,7 @@ int main(int argc, char** argv) {
         {"median_ms", median},
         {"peak_rss_mib", Thousandths(peak_rss_mib)},
         {"estimate_mib", Thousandths(estimate_mib)},
+        {"sweep_buffers_mib", Thousandths(cpu ? double(cpu->last_sweep_bytes()) / (1 << 20) : 0.0)},
         {"streamed", streamed},
     };
     std::printf("%s\n", DumpJson(report).c_str());

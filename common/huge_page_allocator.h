@@ -1,10 +1,14 @@
 // std::allocator for big buffers (bit volumes): blocks of 4 MiB and more are 2 MiB aligned and
 // advised MADV_HUGEPAGE, so Linux backs them with transparent huge pages where it can (fewer page
 // faults on first touch; figures in docs/engine.md, section 7). Smaller blocks use operator new.
-// Stateless; any instance frees what any other allocated. Throws std::bad_alloc.
+// On Linux the big blocks are their own mappings, given back to the system when freed: through
+// malloc, glibc's adaptive mmap threshold would serve later ones from its heap, where a
+// long-running server's freed job buffers stay resident. Stateless; any instance frees what any
+// other allocated. Throws std::bad_alloc.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <cstdlib>
 #include <new>
 #include <vector>
@@ -26,23 +30,42 @@ struct HugePageAllocator {
   HugePageAllocator(const HugePageAllocator<U>&) {}  // NOLINT
 
   T* allocate(size_t n) {
+    if (n > size_t(-1) / sizeof(T) - kHugePage) throw std::bad_alloc();
     const size_t bytes = n * sizeof(T);
     if (bytes < kThreshold) return static_cast<T*>(::operator new(bytes));
-    const size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+    const size_t rounded = Rounded(bytes);
+#if defined(__linux__)
+    // One huge page more than needed, then the unaligned head and the tail given back.
+    void* raw = mmap(nullptr, rounded + kHugePage, PROT_READ | PROT_WRITE,
+                     MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (raw == MAP_FAILED) throw std::bad_alloc();
+    const uintptr_t start = reinterpret_cast<uintptr_t>(raw);
+    const uintptr_t aligned = (start + kHugePage - 1) / kHugePage * kHugePage;
+    if (aligned > start) munmap(raw, aligned - start);
+    const size_t tail = start + rounded + kHugePage - (aligned + rounded);
+    if (tail > 0) munmap(reinterpret_cast<void*>(aligned + rounded), tail);
+    void* p = reinterpret_cast<void*>(aligned);
+    madvise(p, rounded, MADV_HUGEPAGE);  // advice only: failure just means small pages
+#else
     void* p = std::aligned_alloc(kHugePage, rounded);
     if (!p) throw std::bad_alloc();
-#if defined(__linux__)
-    madvise(p, rounded, MADV_HUGEPAGE);  // advice only: failure just means small pages
 #endif
     return static_cast<T*>(p);
   }
   void deallocate(T* p, size_t n) {
-    if (n * sizeof(T) < kThreshold) {
+    const size_t bytes = n * sizeof(T);
+    if (bytes < kThreshold) {
       ::operator delete(p);
-    } else {
-      std::free(p);
+      return;
     }
+#if defined(__linux__)
+    munmap(p, Rounded(bytes));
+#else
+    std::free(p);
+#endif
   }
+  static size_t Rounded(size_t bytes) { return (bytes + kHugePage - 1) / kHugePage * kHugePage; }
+
   template <typename U>
   bool operator==(const HugePageAllocator<U>&) const { return true; }
 };
