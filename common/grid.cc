@@ -28,6 +28,10 @@ StatusOr<Grid> FitGrid(const Box3& mesh_bounds, const GridOptions& options) {
 
   const glm::dvec3 size = box.Size();
   const double longest = std::max({size.x, size.y, size.z});
+  // Finite corners can still be too far apart for a double (+-1e308): no grid of them exists.
+  if (!std::isfinite(longest))
+    return InvalidArgument(std::string(options.bounds ? "bounds" : "mesh") +
+                           ": the box is too large for a grid (its size overflows)");
   double h = 0.0;
   if (options.voxel_size != 0.0) {
     if (!(options.voxel_size > 0.0) || !std::isfinite(options.voxel_size))

@@ -1,6 +1,14 @@
 #include "common/status.h"
 
+#include <cstdio>
+#include <cstdlib>
+
 namespace voxel {
+
+void DieOnBadStatusOrAccess(const Status& status) {
+  std::fprintf(stderr, "StatusOr::value() on an error: %s\n", status.ToString().c_str());
+  std::abort();
+}
 
 const char* StatusCodeName(StatusCode code) {
   switch (code) {

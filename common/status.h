@@ -49,23 +49,33 @@ inline Status Cancelled(std::string m) { return {StatusCode::kCancelled, std::mo
 inline Status DeadlineExceeded(std::string m) { return {StatusCode::kDeadlineExceeded, std::move(m)}; }
 inline Status Unauthenticated(std::string m) { return {StatusCode::kUnauthenticated, std::move(m)}; }
 
-// Holds either a value or a non-OK status; value() on an error is a programming bug.
+// Prints the status and aborts: what StatusOr::value() on an error does in every build.
+[[noreturn]] void DieOnBadStatusOrAccess(const Status& status);
+
+// Holds either a value or a non-OK status; value() on an error is a programming bug, and
+// aborts with the status rather than reading an empty value. Made from an OK status (also a
+// bug), it holds INTERNAL.
 template <typename T>
 class [[nodiscard]] StatusOr {
  public:
-  StatusOr(Status status) : status_(std::move(status)) { assert(!status_.ok()); }  // NOLINT
-  StatusOr(T value) : value_(std::move(value)) {}                                    // NOLINT
+  StatusOr(Status status) : status_(std::move(status)) {  // NOLINT
+    if (status_.ok()) status_ = Status(StatusCode::kInternal, "StatusOr made from an OK status");
+  }
+  StatusOr(T value) : value_(std::move(value)) {}  // NOLINT
 
   bool ok() const { return status_.ok(); }
   const Status& status() const { return status_; }
-  T& value() & { assert(ok()); return *value_; }
-  const T& value() const& { assert(ok()); return *value_; }
-  T&& value() && { assert(ok()); return std::move(*value_); }
+  T& value() & { Check(); return *value_; }
+  const T& value() const& { Check(); return *value_; }
+  T&& value() && { Check(); return std::move(*value_); }
   T* operator->() { return &value(); }
   const T* operator->() const { return &value(); }
   T& operator*() & { return value(); }
 
  private:
+  void Check() const {
+    if (!status_.ok()) DieOnBadStatusOrAccess(status_);
+  }
   Status status_;
   std::optional<T> value_;
 };

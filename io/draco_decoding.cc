@@ -70,6 +70,11 @@ StatusOr<Mesh> DecodeDracoMesh(const uint8_t* data, size_t size) {
   if (!decoded.ok()) return FromDraco(decoded.status());
   const std::unique_ptr<draco::Mesh>& in = decoded.value();
   if (!in) return InvalidArgument("draco: decoder returned no mesh");
+  // Bytes the decoder did not read are not part of this mesh: a truncated concatenation or a
+  // wrong file, better refused than silently dropped.
+  if (buffer.remaining_size() > 0)
+    return InvalidArgument("draco: " + std::to_string(buffer.remaining_size()) +
+                           " bytes after the end of the mesh");
 
   const draco::PointAttribute* position = in->GetNamedAttribute(draco::GeometryAttribute::POSITION);
   if (position == nullptr) return InvalidArgument("draco: the mesh has no POSITION attribute");

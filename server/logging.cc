@@ -1,5 +1,9 @@
 #include "server/logging.h"
 
+#include <cstdio>
+#include <cstring>
+#include <string_view>
+
 #include <memory>
 
 #include <spdlog/pattern_formatter.h>
@@ -25,6 +29,32 @@ class JsonEscapedMessage final : public spdlog::custom_flag_formatter {
   }
 };
 
+// %* in the text pattern: the message with control characters escaped (\n, \r, \t, \xNN), so
+// that text from a client (a label with a newline) cannot forge a log line.
+class TextEscapedMessage final : public spdlog::custom_flag_formatter {
+ public:
+  void format(const spdlog::details::log_msg& msg, const std::tm&,
+              spdlog::memory_buf_t& dest) override {
+    for (const char c : std::string_view(msg.payload.data(), msg.payload.size())) {
+      const unsigned char u = static_cast<unsigned char>(c);
+      if (u >= 0x20 && u != 0x7f) {
+        dest.push_back(c);
+        continue;
+      }
+      const char* named = c == '\n' ? "\\n" : c == '\r' ? "\\r" : c == '\t' ? "\\t" : nullptr;
+      char hex[8];
+      if (named == nullptr) {
+        std::snprintf(hex, sizeof hex, "\\x%02x", u);
+        named = hex;
+      }
+      dest.append(named, named + std::strlen(named));
+    }
+  }
+  std::unique_ptr<custom_flag_formatter> clone() const override {
+    return std::make_unique<TextEscapedMessage>();
+  }
+};
+
 }  // namespace
 
 Status ConfigureLogging(const std::string& level_name, LogFormat format) {
@@ -41,7 +71,7 @@ Status ConfigureLogging(const std::string& level_name, LogFormat format) {
     formatter->add_flag<JsonEscapedMessage>('*').set_pattern(
         R"({"time":"%Y-%m-%dT%H:%M:%S.%fZ","level":"%l","thread":%t,"msg":"%*"})");
   } else {
-    formatter->set_pattern("%Y-%m-%d %H:%M:%S.%e %^%L%$ [%t] %v");
+    formatter->add_flag<TextEscapedMessage>('*').set_pattern("%Y-%m-%d %H:%M:%S.%e %^%L%$ [%t] %*");
   }
   logger->set_formatter(std::move(formatter));
   logger->set_level(level);

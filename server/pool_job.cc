@@ -58,6 +58,7 @@ void RunOnPool(gpu::ContextPool& pool, PoolJob job, PoolJobDone done) {
   auto work = [completion](gpu::Voxelizer& voxelizer) -> Status {
     const PoolJob& job = completion->job();
     completion->Started();
+    if (job.started) job.started();
     spdlog::debug("job={} started on a worker ({})", job.job_id, voxelizer.backend().Name());
     std::optional<StatusOr<gpu::VoxelizeStats>> result;
     try {

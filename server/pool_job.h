@@ -35,6 +35,8 @@ struct PoolJob {
   std::shared_ptr<const gpu::CancelToken> token;  // never null
   std::shared_ptr<JobQueue::Ticket> ticket;       // marked running and done here; never null
   const CallRegistry* calls = nullptr;            // says whether a refusal means draining
+  // On the worker as it takes the job, before voxelizing; may be null.
+  std::function<void()> started;
   // The volume goes to these on the worker, slab by slab (gpu::Voxelizer::VoxelizeSlabs).
   gpu::SlabStart start;
   gpu::SlabSink sink;  // never null

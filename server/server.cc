@@ -144,6 +144,8 @@ void Server::Shutdown(std::chrono::steady_clock::time_point deadline) {
                            (idle ? std::chrono::seconds(1) : std::chrono::seconds(0)));
     grpc_server_->Wait();
   }
+  // The metrics exposer reads the pool and the queue on its own thread: it stops first.
+  metrics_.reset();
   pool_.reset();  // joins the workers; each destroys its context on its own thread
   spdlog::info("server stopped");
 }

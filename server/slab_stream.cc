@@ -26,6 +26,12 @@ Status SlabStream::Start(v1::VolumeHeader header) {
   return Push(std::move(item), /*wait_for_room=*/false);
 }
 
+Status SlabStream::Progress(v1::Progress progress) {
+  Item item;
+  *item.message.emplace().mutable_progress() = std::move(progress);
+  return Push(std::move(item), /*wait_for_room=*/false);
+}
+
 Status SlabStream::AddSlab(uint32_t x, const BitVolume& slab) {
   const Clock::time_point t = Clock::now();
   std::vector<uint32_t> runs = EncodeRuns(slab, 0, 1);

@@ -52,6 +52,9 @@ class SlabStream {
   // then End. An error from Start or AddSlab (the reader stopped, or stalled) ends the job.
   Status Start(voxelizer::v1::VolumeHeader header);
   Status AddSlab(uint32_t x, const BitVolume& slab);
+  // A Progress message, queued in order with the rest; any time before End, from any side
+  // that is the producer at the time (the call before submission, then the worker).
+  Status Progress(voxelizer::v1::Progress progress);
   // The job's outcome, the last item: OK queues the last runs and the summary (its crc32 and
   // solid count are the stream's own; `stage_ms` joins the time spent encoding); an error is
   // what the call finishes with. Called once, also when Start never was.

@@ -15,6 +15,15 @@ namespace {
 namespace v1 = ::voxelizer::v1;
 using Clock = std::chrono::steady_clock;
 
+constexpr std::chrono::milliseconds kProgressInterval{250};
+
+v1::Progress ProgressOf(const std::string& stage, double fraction) {
+  v1::Progress progress;
+  progress.set_stage(stage);
+  progress.set_fraction(fraction);
+  return progress;
+}
+
 // A queue slot frees when a job ends: typically tens to hundreds of milliseconds.
 constexpr char kRetryPushbackMs[] = "250";
 
@@ -183,7 +192,21 @@ void VoxelizeCall::StartJob() {
   job.start = [this](const gpu::VoxelizeStats& so_far) {
     return stream_->Start(HeaderFor(so_far));
   };
-  job.sink = [this](uint32_t x, const BitVolume& slab) { return stream_->AddSlab(x, slab); };
+  job.started = [this] { (void)stream_->Progress(ProgressOf("voxelizing", 0.0)); };
+  job.sink = [this](uint32_t x, const BitVolume& slab) {
+    RETURN_IF_ERROR(stream_->AddSlab(x, slab));
+    // Bounded rate: every kProgressInterval and at the last slab.
+    const Clock::time_point now = Clock::now();
+    if (x + 1 == grid_.dims.x || now - last_progress_ >= kProgressInterval) {
+      last_progress_ = now;
+      return stream_->Progress(ProgressOf("voxelizing", double(x + 1) / grid_.dims.x));
+    }
+    return Status::Ok();
+  };
+  // Before the job is with the pool, so that it precedes whatever the worker sends.
+  v1::Progress queued = ProgressOf("queued", 0.0);
+  queued.set_queue_position(uint32_t(state_.pool->queued()));
+  (void)stream_->Progress(std::move(queued));
   // Nothing of *this may be touched after this call: the answer can come, and the call end,
   // on a worker thread before it returns. The call is alive until then: it never finishes
   // while its job is with the pool.

@@ -92,6 +92,7 @@ class VoxelizeCall final
   std::map<std::string, double> stage_ms_;  // upload and decode; the worker's go with the stream
   const std::unique_ptr<SlabStream> stream_;
   bool write_failed_ = false;
+  Clock::time_point last_progress_;  // the worker's last Progress (job.sink only)
   voxelizer::v1::VoxelizeResponse response_;  // the one write in flight
 };
 

@@ -20,6 +20,7 @@ add_executable(common_tests
   common/grid_test.cc
   common/json_dump_test.cc
   common/rle_test.cc
+  common/status_test.cc
   support/shapes_test.cc
 )
 # ZLIB::ZLIB directly: the tests check VolumeCrc32 against zlib's crc32 of PackBits().
@@ -102,6 +103,7 @@ add_executable(server_tests
   server/fault_injection_test.cc
   server/metrics_test.cc
   server/job_queue_test.cc
+  server/logging_test.cc
   server/mesh_decoding_test.cc
   server/request_validation_test.cc
   server/server_config_test.cc

@@ -177,6 +177,9 @@ std::shared_ptr<grpc::Channel> MakeVoxelizerChannel(
   if (!tls_server_name.empty()) args.SetSslTargetNameOverride(tls_server_name);
   if (own_connection) args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
   args.SetLoadBalancingPolicyName("round_robin");
+  // The server never splits a slab, and one 4096^2 slab of many runs exceeds gRPC's default
+  // 4 MiB receive limit: a reply message of up to 256 MiB is taken.
+  args.SetMaxReceiveMessageSize(kMaxReplyMessageBytes);
   args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 200);
   args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 200);
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 1000);

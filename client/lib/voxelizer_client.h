@@ -38,9 +38,13 @@ struct RemoteResult {
 // (its stage, its fraction), then ("download", fraction of the x slabs received).
 using ProgressFn = std::function<void(std::string_view stage, double fraction)>;
 
+// The largest reply message a client channel takes (one slab is never split).
+constexpr int kMaxReplyMessageBytes = 256 << 20;
+
 // A channel for `target` (gRPC target syntax) set up for this service: round-robin over every
 // address a name resolves to (dns:///name:port spreads jobs over replicas), and reconnect
-// attempts at most ~1 s apart, so a restarted server is found again soon. `own_connection`:
+// attempts at most ~1 s apart, so a restarted server is found again soon, and reply messages
+// up to kMaxReplyMessageBytes. `own_connection`:
 // its own TCP connections, not shared with other channels to the same target (load tests).
 // `credentials`: null for plaintext; `tls_server_name` overrides the name TLS verifies.
 std::shared_ptr<grpc::Channel> MakeVoxelizerChannel(

@@ -1,5 +1,6 @@
 #include "client/load/load_generator.h"
 
+#include <algorithm>
 #include <atomic>
 #include <memory>
 #include <mutex>
@@ -12,6 +13,12 @@ namespace voxel::client {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// The pause after the n-th UNAVAILABLE in a row (n >= 1): 20 ms doubling to 1 s. A closed loop
+// against a stopped or restarting server otherwise retries as fast as calls fail.
+std::chrono::milliseconds UnavailableBackoff(int n) {
+  return std::chrono::milliseconds(std::min<int64_t>(1000, int64_t(20) << std::min(n - 1, 10)));
+}
 
 }  // namespace
 
@@ -62,6 +69,7 @@ LoadRun RunLoad(const LoadPlan& plan, const std::vector<LoadTestMesh>& meshes) {
 
   auto work = [&]() {
     uint64_t i = 0;
+    int unavailable_in_a_row = 0;
     while (claim(&i)) {
       const LoadTestMesh& mesh = meshes[i % meshes.size()];
       JobSettings job = plan.job;
@@ -84,8 +92,16 @@ LoadRun RunLoad(const LoadPlan& plan, const std::vector<LoadTestMesh>& meshes) {
       } else {
         record.message = result.status().message();
       }
-      std::lock_guard<std::mutex> lock(mutex);
-      run.calls.push_back(std::move(record));
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        run.calls.push_back(std::move(record));
+      }
+      // Open loop keeps its schedule; a closed loop backs off while the server is away.
+      if (result.status().code() != StatusCode::kUnavailable) {
+        unavailable_in_a_row = 0;
+      } else if (plan.rps == 0) {
+        client.PauseBeforeRetry(UnavailableBackoff(++unavailable_in_a_row));
+      }
     }
   };
   std::vector<std::thread> workers;

@@ -25,6 +25,26 @@ void ExpectCoversCentered(const Grid& g, const Box3& box) {
   }
 }
 
+// +-1e308 are finite, but their distance is not: no voxel size, no origin (it was accepted with
+// voxel_size = inf and origin = -inf).
+TEST(GridTest, BoundsTooFarApartForADoubleAreInvalid) {
+  GridOptions options;
+  options.resolution = 64;
+  Box3 huge;
+  huge.Extend(glm::dvec3(-1e308));
+  huge.Extend(glm::dvec3(1e308));
+  options.bounds = huge;
+  StatusOr<Grid> grid = FitGrid(Box3(), options);
+  ASSERT_FALSE(grid.ok());
+  EXPECT_EQ(grid.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(grid.status().message().find("bounds: the box is too large"), std::string::npos)
+      << grid.status().message();
+  options.bounds.reset();
+  StatusOr<Grid> from_mesh = FitGrid(huge, options);
+  ASSERT_FALSE(from_mesh.ok());
+  EXPECT_NE(from_mesh.status().message().find("mesh: the box is too large"), std::string::npos);
+}
+
 TEST(GridTest, LongestAxisGetsExactlyResolution) {
   const Box3 box = MakeBounds({0, 0, 0}, {10, 4.5, 3});
   GridOptions o;

@@ -30,6 +30,12 @@ TEST(MeshDecodingTest, DecodesAValidMesh) {
   EXPECT_EQ(mesh->triangles.size(), 12u);
 }
 
+TEST(MeshDecodingTest, BytesAfterTheMeshAreRefused) {
+  const std::string draco = EncodeDraco(MakeBox({0, 0, 0}, {1, 2, 3}));
+  ExpectRejected(draco + "x", StatusCode::kInvalidArgument, "1 bytes after the end of the mesh");
+  ExpectRejected(draco + draco, StatusCode::kInvalidArgument, "bytes after the end of the mesh");
+}
+
 TEST(MeshDecodingTest, NoBytesNamesMeshChunk) {
   ExpectRejected("", StatusCode::kInvalidArgument, "mesh_chunk:");
 }

@@ -1,5 +1,7 @@
 // --metrics-listen: Prometheus text on /metrics, scraped over plain HTTP as Prometheus would.
+#include <atomic>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -40,6 +42,31 @@ TEST(MetricsTest, ScrapeShowsCallsByCodeQueueLatencyVoxelsAndRestarts) {
   }
   // Two 16^3 grids streamed (the sphere's box is a cube).
   EXPECT_NE(text.find("voxelizer_voxels_total 8192"), std::string::npos) << text;
+}
+
+// Shutdown frees the pool while Prometheus may still scrape: the exposer (which reads the pool)
+// must stop first. Scrapes run across the whole shutdown; under ASan a use-after-free fails it.
+TEST(MetricsTest, ScrapesDuringShutdownNeverReachAFreedPool) {
+  for (int round = 0; round < 3; ++round) {
+    ServerConfig config = TestConfig();
+    config.metrics_listen = "127.0.0.1:0";
+    TestServer t = StartServer(config);
+    ASSERT_TRUE(t.server);
+    const int port = t.server->metrics_port();
+    std::atomic<bool> stop{false};
+    std::atomic<int> scrapes{0};
+    std::thread scraper([&] {
+      while (!stop) {
+        (void)ScrapeMetrics(port);
+        ++scrapes;
+      }
+    });
+    while (scrapes < 3) std::this_thread::sleep_for(1ms);
+    t.server->Shutdown(std::chrono::steady_clock::now() + 1s);
+    stop = true;
+    scraper.join();
+    EXPECT_GE(scrapes.load(), 3);
+  }
 }
 
 TEST(MetricsTest, AnAddressInUseIsAClearError) {

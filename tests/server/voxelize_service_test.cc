@@ -92,6 +92,25 @@ TEST(VoxelizeServiceTest, StreamedVolumeEqualsTheEngineAndTheChecksumMatches) {
   EXPECT_GT(runs, 5);
 }
 
+// Progress: "queued" (with the jobs ahead), then "voxelizing" from 0 to 1 as the slabs are made,
+// all before the summary (the client reports them before Voxelize returns).
+TEST(VoxelizeServiceTest, A512CubedJobStreamsProgressBeforeItsSummary) {
+  TestServer t = StartServer(TestConfig(1));
+  ASSERT_TRUE(t.server);
+  const std::string sphere = EncodeDraco(TestSphere());
+  std::vector<std::pair<std::string, double>> seen;
+  StatusOr<client::RemoteResult> r = t.client->Voxelize(
+      sphere, Resolution(512), 60s, size_t(1) << 20, [&](std::string_view stage, double fraction) {
+        if (stage == "queued" || stage == "voxelizing") seen.emplace_back(stage, fraction);
+      });
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_GE(seen.size(), 3u);
+  EXPECT_EQ(seen[0], (std::pair<std::string, double>("queued", 0.0)));
+  EXPECT_EQ(seen[1], (std::pair<std::string, double>("voxelizing", 0.0)));
+  EXPECT_EQ(seen.back(), (std::pair<std::string, double>("voxelizing", 1.0)));
+  for (size_t i = 2; i < seen.size(); ++i) EXPECT_GT(seen[i].second, seen[i - 1].second) << i;
+}
+
 TEST(VoxelizeServiceTest, MeshOverEightMiBUploadsInChunks) {
   // ~720k triangles stored sequentially and unquantized: over 8 MiB, so over gRPC's 4 MiB
   // message limit; the client sends it in 1 MiB chunks.
@@ -310,9 +329,14 @@ TEST(VoxelizeServiceTest, ClientCancellingMidStreamEndsTheCallAndTheServerGoesOn
     ASSERT_TRUE(stream->Write(ChunkMessage(sphere)));
     stream->WritesDone();
     v1::VoxelizeResponse response;
-    ASSERT_TRUE(stream->Read(&response));
+    auto read_past_progress = [&] {
+      bool read = stream->Read(&response);
+      while (read && response.has_progress()) read = stream->Read(&response);
+      return read;
+    };
+    ASSERT_TRUE(read_past_progress());
     ASSERT_TRUE(response.has_header());
-    ASSERT_TRUE(stream->Read(&response));
+    ASSERT_TRUE(read_past_progress());
     ASSERT_TRUE(response.has_runs());
     std::this_thread::sleep_for(100ms);  // the server fills the window and waits
     context.TryCancel();

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "client/load/latency_stats.h"
+#include "client/load/load_generator.h"
 
 namespace voxel::client {
 namespace {
@@ -128,6 +129,20 @@ TEST(InvalidRequestsTest, EveryKindExpectsInvalidArgumentAndIsDeterministic) {
   for (const InvalidRequest& k : kinds) EXPECT_EQ(k.expected, StatusCode::kInvalidArgument) << k.name;
   EXPECT_EQ(kinds[0].draco.size(), 50u) << kinds[0].name;
   EXPECT_EQ(MakeInvalidRequests("abc", options)[1].draco, kinds[1].draco) << "deterministic";
+}
+
+// A closed loop against a port where nothing listens backs off between UNAVAILABLE calls
+// instead of retrying as fast as they fail (it made ~490k attempts in 11 s before).
+TEST(LoadGeneratorTest, ClosedLoopBacksOffWhileTheServerIsAway) {
+  LoadPlan plan;
+  plan.targets = {"127.0.0.1:1"};
+  plan.concurrency = 2;
+  plan.duration = std::chrono::milliseconds(1500);
+  const LoadRun run = RunLoad(plan, {LoadTestMesh{"none", std::string("x")}});
+  ASSERT_FALSE(run.calls.empty());
+  for (const CallRecord& call : run.calls) EXPECT_EQ(call.code, StatusCode::kUnavailable);
+  // 20, 40, 80, ... ms per worker: about 7 calls each in 1.5 s; never hundreds.
+  EXPECT_LE(run.calls.size(), 30u);
 }
 
 }  // namespace
