@@ -61,7 +61,7 @@ TEST(MetricsTest, ScrapesDuringShutdownNeverReachAFreedPool) {
         ++scrapes;
       }
     });
-    while (scrapes < 3) std::this_thread::sleep_for(1ms);
+    for (int i = 0; i < 5000 && scrapes < 3; ++i) std::this_thread::sleep_for(1ms);
     t.server->Shutdown(std::chrono::steady_clock::now() + 1s);
     stop = true;
     scraper.join();
