@@ -192,8 +192,12 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
     if (backend_->RendersWholeSolid()) {
       std::array<bool, 3> drawn{false, false, false};
       for (int axis : axes) drawn[axis] = true;
-      RETURN_IF_ERROR(backend_->RenderSolid(drawn, leak_aware, row_sink, streamed, &stats.passes,
-                                            &stats.stage_ms, cancel));
+      const Status rendered = backend_->RenderSolid(drawn, leak_aware, row_sink, streamed,
+                                                    &stats.passes, &stats.stage_ms, cancel);
+      // The sink's error stopped the job, whatever the sweep saw after it (e.g. the
+      // cancellation the sink's caller then made).
+      RETURN_IF_ERROR(slab_status);
+      RETURN_IF_ERROR(rendered);
     } else {
       std::array<AxisVotes, 3>& votes = workspace_->votes;
       BitVolume& exits = workspace_->exits;

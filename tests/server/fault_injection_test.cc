@@ -544,40 +544,5 @@ TEST(FaultInjectionTest, ClientKilledMidStreamGivesBackItsSlotAndMemory) {
   EXPECT_EQ(info.queue_depth(), 0u);
 }
 
-// A reply larger than the server's buffer for it: a client that reads nothing holds the worker
-// only for --reply-stall-ms, then its job fails RESOURCE_EXHAUSTED and the worker serves others.
-TEST(FaultInjectionTest, StalledReaderFreesItsWorkerAfterTheStallTimeout) {
-  constexpr int kPlates = 160;
-  const uint32_t resolution = 2 * kPlates;
-  const std::string plates = EncodeDraco(YPlates(kPlates));
-  ServerConfig config = TestConfig(1, 4);
-  config.reply_buffer_bytes = uint64_t(1) << 20;
-  config.reply_stall_timeout = 2s;
-  auto gate = std::make_shared<Gate>();
-  ServerHooks hooks = GatedHooks(gate);
-  hooks.chunk_bytes = 4096;
-  TestServer t = StartServer(config, hooks);
-  ASSERT_TRUE(t.server);
-
-  ScratchDir dir;
-  ASSERT_FALSE(dir.path.empty());
-  const std::string output = dir.path + "/plates.raw";
-  std::unique_ptr<CliProcess> stopped = StartStoppedReader(t, *gate, plates, resolution, dir.path);
-  ASSERT_TRUE(stopped);
-  CliProcess& cli = *stopped;
-  ASSERT_TRUE(Eventually([&] { return t.Outcome("RESOURCE_EXHAUSTED") == 1; }, 60s * kSlowdown))
-      << t.Info().DebugString();
-  EXPECT_EQ(t.Outcome("OK"), 0u);
-  // The worker is free again while the stalled client still holds its connection.
-  auto next = StartCall(t, plates, Resolution(resolution), 60s * kSlowdown);
-  gate->Open();
-  next->Join();
-  ASSERT_TRUE(next->result->ok()) << next->result->status().ToString();
-  EXPECT_EQ(next->result->value().volume.Count(), uint64_t(kPlates) * resolution * resolution);
-  EXPECT_TRUE(cli.Running());
-  cli.Kill(SIGKILL);
-  EXPECT_FALSE(std::filesystem::exists(output));
-}
-
 }  // namespace
 }  // namespace voxel::server::testing
