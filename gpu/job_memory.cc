@@ -16,7 +16,7 @@ constexpr double kBytesPerXToggle = 8.0 + 12.0 * 2.0;
 constexpr double kBytesPerColumn = 4.0;  // offsets
 
 // The job's window in voxels: the mesh's voxel box and one voxel more (as Voxelizer crops).
-glm::dvec3 WindowDims(const Mesh& mesh, const Grid& grid, glm::dvec3* lo_out) {
+glm::dvec3 WindowDims(const Mesh& mesh, const Grid& grid) {
   glm::dvec3 lo(1e300), hi(-1e300);
   for (const glm::vec3& p : mesh.positions) {
     const glm::dvec3 g = (glm::dvec3(p) - grid.origin) / grid.voxel_size;
@@ -26,7 +26,6 @@ glm::dvec3 WindowDims(const Mesh& mesh, const Grid& grid, glm::dvec3* lo_out) {
   const glm::dvec3 dims(grid.dims);
   lo = glm::clamp(glm::floor(lo) - 1.0, glm::dvec3(0), dims);
   hi = glm::clamp(glm::ceil(hi) + 1.0, glm::dvec3(0), dims);
-  *lo_out = lo;
   return glm::max(hi - lo, glm::dvec3(0));
 }
 
@@ -67,8 +66,7 @@ uint64_t EstimateEngineBytes(const Mesh& mesh, const Grid& grid, const VoxelizeO
                       double(mesh.triangles.size()) * (sizeof(glm::uvec3) + 2 * sizeof(uint32_t));
   if (!engine.sweep || options.mode != Mode::kSolid) return JobVolumeBytes(grid) + uint64_t(prep);
 
-  glm::dvec3 lo;
-  const glm::dvec3 w = WindowDims(mesh, grid, &lo);
+  const glm::dvec3 w = WindowDims(mesh, grid);
   const std::array<uint64_t, 3> crossings = EstimateCrossings(mesh, grid);
   double bytes = prep;
   for (int axis = 0; axis < 3; ++axis) {
