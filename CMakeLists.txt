@@ -48,6 +48,22 @@ find_package(ZLIB REQUIRED)
 find_package(PNG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)        # flags of the three programs (libcli11-dev)
 find_package(nlohmann_json CONFIG REQUIRED)  # every JSON the programs write (nlohmann-json3-dev)
+# .vdb output (libopenvdb-dev). Its FindOpenVDB.cmake insists on Boost.Iostreams, which only
+# the library itself uses (delayed loading), so the target is made here from the library, its
+# headers and the two libraries its headers call inline: TBB and Imath (half floats). Imath's
+# own CMake config is not used: it warns about its Python bindings, which are not installed.
+# The headers also include Boost's (libboost-dev).
+find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h REQUIRED)
+find_library(OPENVDB_LIBRARY openvdb REQUIRED)
+find_package(TBB CONFIG REQUIRED)
+find_library(IMATH_LIBRARY NAMES Imath-3_1 Imath REQUIRED)
+add_library(OpenVDB::openvdb INTERFACE IMPORTED)
+target_include_directories(OpenVDB::openvdb INTERFACE ${OPENVDB_INCLUDE_DIR})
+target_link_libraries(OpenVDB::openvdb INTERFACE ${OPENVDB_LIBRARY} TBB::tbb ${IMATH_LIBRARY})
+# .npz output (libzip-dev). Through pkg-config: Debian's libzip CMake config also requires the
+# zipcmp/zipmerge programs, which live in another package.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 
 include_directories(${CMAKE_SOURCE_DIR})
 
@@ -65,3 +81,4 @@ elseif(VOXEL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+add_subdirectory(python)

@@ -76,6 +76,10 @@ client voxelize /usr/local/share/voxelizer/spot.obj -o /out/spot.binvox -o /out/
   --server "$target" 2>&1 | tail -2
 check "the image's client wrote spot.binvox through the server" "head -2 '$work/spot.binvox' | grep -q 'dim 96 96 96'"
 check "and spot.png" "[ -s '$work/spot.png' ]"
+client voxelize /usr/local/share/voxelizer/spot.obj -o /out/spot.vdb -o /out/spot.npz -r 48 \
+  --server "$target" --quiet
+check "the image's client writes .vdb and .npz (their runtime libraries are in)" \
+  "[ -s '$work/spot.vdb' ] && [ -s '$work/spot.npz' ]"
 if [ -x build/client/voxelize ]; then
   build/client/voxelize data/spot.obj -o "$work/local.binvox" -r 96 --local --backend cpu --quiet
   check "the container's voxels equal this checkout's in-process run" "cmp -s '$work/spot.binvox' '$work/local.binvox'"

@@ -10,10 +10,13 @@ add_library(voxel_io STATIC
   atomic_file.cc
   binvox_writer.cc
   mesh_loading.cc
+  npy_writer.cc
   nrrd_writer.cc
   png_preview.cc
   raw_writer.cc
   volume_formats.cc
+  vdb_writer.cc
   vox_writer.cc
 )
-target_link_libraries(voxel_io PUBLIC voxel_common voxel_draco_codec PRIVATE PNG::PNG assimp::assimp)
+target_link_libraries(voxel_io PUBLIC voxel_common voxel_draco_codec PRIVATE PNG::PNG assimp::assimp
+                      OpenVDB::openvdb PkgConfig::LIBZIP)

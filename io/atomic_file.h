@@ -32,6 +32,9 @@ class AtomicFile {
   void Write(std::string_view bytes) { Write(bytes.data(), bytes.size()); }
   // For code that writes through stdio itself (libpng); its errors also surface in Commit().
   FILE* stream() const { return file_; }
+  // The temporary's name, for a library that opens files by name itself (OpenVDB's io::File);
+  // Commit() then renames what that library wrote there.
+  const std::string& temp_path() const { return temp_path_; }
 
   // Flushes, closes and renames over the target; the object is spent afterwards either way.
   // Errors name the path: INTERNAL (I/O error such as a full disk), INVALID_ARGUMENT (the target

@@ -5,9 +5,11 @@
 #include <cmath>
 
 #include "io/binvox_writer.h"
+#include "io/npy_writer.h"
 #include "io/nrrd_writer.h"
 #include "io/png_preview.h"
 #include "io/raw_writer.h"
+#include "io/vdb_writer.h"
 #include "io/vox_writer.h"
 
 namespace voxel::io {
@@ -19,12 +21,15 @@ struct FormatInfo {
   std::string_view extension;
 };
 
-constexpr std::array<FormatInfo, 5> kFormats = {{
+constexpr std::array<FormatInfo, 8> kFormats = {{
     {VolumeFormat::kBinvox, "binvox", ".binvox"},
     {VolumeFormat::kVox, "vox", ".vox"},
     {VolumeFormat::kNrrd, "nrrd", ".nrrd"},
     {VolumeFormat::kRaw, "raw", ".raw"},
     {VolumeFormat::kPng, "png", ".png"},
+    {VolumeFormat::kVdb, "vdb", ".vdb"},
+    {VolumeFormat::kNpy, "npy", ".npy"},
+    {VolumeFormat::kNpz, "npz", ".npz"},
 }};
 
 const FormatInfo& Info(VolumeFormat format) {
@@ -74,13 +79,16 @@ std::string_view FormatName(VolumeFormat format) { return Info(format).name; }
 bool FormatNeedsCubicGrid(VolumeFormat format) { return format == VolumeFormat::kBinvox; }
 
 Status WriteVolume(const std::string& path, VolumeFormat format, const BitVolume& volume,
-                   const Grid& grid) {
+                   const Grid& grid, const VolumeMetadata& metadata) {
   switch (format) {
     case VolumeFormat::kBinvox: return WriteBinvox(path, volume, grid);
     case VolumeFormat::kVox: return WriteVox(path, volume, grid);
     case VolumeFormat::kNrrd: return WriteNrrd(path, volume, grid);
     case VolumeFormat::kRaw: return WriteRaw(path, volume, grid);
     case VolumeFormat::kPng: return WritePngPreview(path, volume, grid);
+    case VolumeFormat::kVdb: return WriteVdb(path, volume, grid, metadata);
+    case VolumeFormat::kNpy: return WriteNpy(path, volume, grid);
+    case VolumeFormat::kNpz: return WriteNpz(path, volume, grid);
   }
   return Internal("WriteVolume: unknown format");
 }

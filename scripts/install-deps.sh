@@ -11,12 +11,15 @@ packages=(
   libglm-dev libdraco-dev draco libspdlog-dev libfmt-dev libgtest-dev libgmock-dev
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc libssl-dev
   zlib1g-dev libpng-dev libassimp-dev prometheus-cpp-dev libcli11-dev nlohmann-json3-dev
+  libopenvdb-dev libboost-dev libzip-dev  # .vdb (OpenVDB's headers need Boost's) and .npz
 )
 if [ "${1:-}" != --build-only ]; then
   packages+=(
     python3 python3-yaml yamllint  # deploy/ manifest checks
+    python3-grpcio python3-protobuf  # tests/python: the Python client (and python3-numpy below)
     podman runc debootstrap        # deploy/container-test.sh
     openssl                        # certificates for the TLS tests
+    python3-numpy python3-openvdb  # independent readers of the .npy/.npz/.vdb outputs
     procps                         # pkill: the soak test's clean-up
   )
   # Any kubectl renders the manifests; Debian's would clash with one installed otherwise

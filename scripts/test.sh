@@ -33,7 +33,21 @@ case "${SANITIZE:-0}" in
 esac
 ctest_args=()
 [ "${SANITIZE:-0}" = thread ] && ctest_args=(-L tsan)
-ctest --test-dir "$build_dir" --output-on-failure -j "${JOBS:-2}" --timeout 600 "${ctest_args[@]}"
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+if ! ctest --test-dir "$build_dir" --output-on-failure -j "${JOBS:-2}" --timeout 600 "${ctest_args[@]}" \
+    2>&1 | tee "$log"; then
+  # LeakSanitizer's stop-the-world tracer itself sometimes segfaults at exit while threads wind
+  # down (google/sanitizers#1353): the test has passed and no leak is reported. Such tests, and
+  # only when every failure shows that crash, run once more; anything else fails at once.
+  failed=$(wc -l < "$build_dir/Testing/Temporary/LastTestsFailed.log")
+  tracer_crashes=$(grep -c 'LeakSanitizer has encountered a fatal error' "$log" || true)
+  if [ "${SANITIZE:-0}" != 1 ] || [ "$tracer_crashes" -lt "$failed" ]; then
+    exit 1
+  fi
+  echo "=== $failed test(s) failed only by LeakSanitizer's tracer crash; running them again"
+  ctest --test-dir "$build_dir" --output-on-failure --timeout 600 --rerun-failed
+fi
 if [ "${SANITIZE:-0}" = 0 ] && [ "${CONTAINER_TEST:-1}" != 0 ]; then
   bash deploy/container-test.sh
 fi

@@ -41,11 +41,13 @@ add_executable(io_tests
   io/assimp_loading_test.cc
   io/binvox_writer_test.cc
   io/mesh_loading_test.cc
+  io/vdb_npy_writer_test.cc
   io/volume_formats_test.cc
 )
 # draco::draco directly: the tests encode point clouds and position-less meshes themselves.
-# PNG::PNG directly: the tests read the previews back with libpng.
-target_link_libraries(io_tests PRIVATE voxel_io voxel_test_shapes draco::draco PNG::PNG GTest::gtest_main)
+# PNG::PNG directly: the tests read the previews back with libpng; OpenVDB: its reader reads the .vdb.
+target_link_libraries(io_tests PRIVATE voxel_io voxel_test_shapes draco::draco PNG::PNG OpenVDB::openvdb
+                      GTest::gtest_main)
 target_compile_definitions(io_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")
 gtest_discover_tests(io_tests DISCOVERY_TIMEOUT 60)
 
@@ -146,6 +148,12 @@ find_program(SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
 add_test(NAME DeployManifests
          COMMAND ${SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_manifests.py ${CMAKE_SOURCE_DIR}
                  $<TARGET_FILE:voxelizer-server> $<TARGET_FILE:voxelize-load>)
+
+# .npy, .npz and .vdb from the CLI read back by numpy and OpenVDB's own Python module.
+add_test(NAME NumpyAndVdbReadBack
+         COMMAND ${SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/io/numpy_vdb_readback_test.py
+                 $<TARGET_FILE:voxelize> ${CMAKE_SOURCE_DIR}/tests/data)
+set_tests_properties(NumpyAndVdbReadBack PROPERTIES TIMEOUT 120)
 
 # TLS, mutual TLS and bearer tokens between the real programs, with openssl-made certificates.
 add_test(NAME SecurityEndToEnd

@@ -78,7 +78,11 @@ void DefineFlags(CLI::App& app, CliOptions& o) {
       "  vox     MagicaVoxel; volumes over 256 become a scene of 256^3 models\n"
       "  nrrd    NRRD uint8 0/1, with space origin and spacing\n"
       "  raw     uint8 0/1, x fastest, plus OUT.json with dims, origin, size\n"
-      "  png     preview: three silhouettes and the middle z slice")
+      "  png     preview: three silhouettes and the middle z slice\n"
+      "  vdb     OpenVDB fog FloatGrid \"solid\" (1 = solid), placed in world units\n"
+      "  npy     numpy uint8 0/1, shape (nx, ny, nz): array[x, y, z]\n"
+      "  npz     numpy archive: volume as npy, origin and voxel_size; compressed\n"
+      "binvox is written as the voxels are made; the others once the volume is whole")
       ->option_text("F[,F...]")
       ->transform(CommaList(VolumeFormatName()));
   app.add_flag("--skip-existing", o.skip_existing, "leave inputs whose outputs all exist (resume a batch)");

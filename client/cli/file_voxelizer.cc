@@ -10,6 +10,7 @@
 #include "common/grid.h"
 #include "common/json_dump.h"
 #include "gpu/backend_factory.h"
+#include "gpu/option_names.h"
 #include "io/binvox_writer.h"
 #include "io/mesh_loading.h"
 
@@ -270,9 +271,13 @@ FileResult FileVoxelizer::Run(const PlannedFile& file, unsigned worker, const St
   if (!v.written) {
     stage("write", -1.0);
     const Clock::time_point t = Clock::now();
+    const gpu::VoxelizeOptions& engine = options_.job.engine;
+    const io::VolumeMetadata metadata = {file.input, gpu::ModeName(engine.mode),
+                                         gpu::MethodName(engine.method), gpu::VoteName(engine.vote),
+                                         v.groups};
     for (const PlannedOutput& output : file.outputs) {
       MakeParentFolder(output.path);
-      result.status = io::WriteVolume(output.path, output.format, v.volume, v.grid);
+      result.status = io::WriteVolume(output.path, output.format, v.volume, v.grid, metadata);
       if (!result.status.ok()) {
         result.summary = result.status.ToString();
         return result;

@@ -517,6 +517,9 @@ TEST(VolumeFormatsTest, FormatFromPathIsCaseInsensitive) {
   EXPECT_EQ(io::FormatFromPath("m.nrrd").value(), io::VolumeFormat::kNrrd);
   EXPECT_EQ(io::FormatFromPath("m.raw").value(), io::VolumeFormat::kRaw);
   EXPECT_EQ(io::FormatFromPath("m.PNG").value(), io::VolumeFormat::kPng);
+  EXPECT_EQ(io::FormatFromPath("m.Vdb").value(), io::VolumeFormat::kVdb);
+  EXPECT_EQ(io::FormatFromPath("m.NPY").value(), io::VolumeFormat::kNpy);
+  EXPECT_EQ(io::FormatFromPath("m.npz").value(), io::VolumeFormat::kNpz);
 }
 
 TEST(VolumeFormatsTest, UnknownExtensionNamesItAndTheKnownOnes) {
@@ -529,7 +532,7 @@ TEST(VolumeFormatsTest, UnknownExtensionNamesItAndTheKnownOnes) {
 }
 
 TEST(VolumeFormatsTest, NamesAndExtensionsAgree) {
-  for (const char* name : {"binvox", "vox", "nrrd", "raw", "png"}) {
+  for (const char* name : {"binvox", "vox", "nrrd", "raw", "png", "vdb", "npy", "npz"}) {
     StatusOr<io::VolumeFormat> format = io::ParseVolumeFormat(name);
     ASSERT_TRUE(format.ok()) << name;
     EXPECT_EQ(io::FormatExtension(*format), "." + std::string(name));
@@ -541,7 +544,8 @@ TEST(VolumeFormatsTest, NamesAndExtensionsAgree) {
 }
 
 constexpr io::VolumeFormat kAll[] = {io::VolumeFormat::kBinvox, io::VolumeFormat::kVox, io::VolumeFormat::kNrrd,
-                                 io::VolumeFormat::kRaw, io::VolumeFormat::kPng};
+                                     io::VolumeFormat::kRaw,    io::VolumeFormat::kPng, io::VolumeFormat::kVdb,
+                                     io::VolumeFormat::kNpy,    io::VolumeFormat::kNpz};
 
 TEST(VolumeFormatsTest, BadVolumesAreRefusedAndWriteNothing) {
   const Grid grid = TestGrid(glm::uvec3(8));
