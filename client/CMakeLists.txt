@@ -18,6 +18,7 @@ add_library(voxel_cli STATIC
   cli/file_plan.cc
   cli/file_voxelizer.cc
   cli/flag_rules.cc
+  cli/interrupt_handler.cc
   cli/progress_display.cc
   cli/retry_policy.cc
   cli/security_flags.cc

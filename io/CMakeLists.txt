@@ -1,7 +1,7 @@
 # Files in and out: Draco encode/decode (the wire's mesh format, also the server's), mesh files
 # (our OBJ parser, Assimp) and volume writers. Depends on common/ only, so the engine's tests and
 # bench load meshes without the client.
-add_library(voxel_draco_codec STATIC draco_decoding.cc draco_encoding.cc)
+add_library(voxel_draco_codec STATIC draco_decoding.cc draco_encoding.cc draco_header.cc)
 target_link_libraries(voxel_draco_codec PUBLIC voxel_common PRIVATE draco::draco)
 
 add_library(voxel_io STATIC

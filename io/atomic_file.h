@@ -14,7 +14,8 @@ namespace voxel::io {
 
 // Bytes go to a temporary file beside the target (same directory, so that the final rename is
 // atomic); Commit() renames it over the target. Destroying the object without a successful
-// Commit() removes the temporary. Move-only; owns the open stream.
+// Commit() removes the temporary. Move-only; owns the open stream. Every temporary not yet
+// renamed or removed is listed process-wide, for RemoveTemporariesAndExit.
 class AtomicFile {
  public:
   // Errors name `path`: NOT_FOUND (missing directory), INVALID_ARGUMENT (e.g. no permission).
@@ -51,5 +52,14 @@ class AtomicFile {
   FILE* file_ = nullptr;
   int write_errno_ = 0;  // errno of the first failed Write, 0 if none
 };
+
+// Ends the process as a fatal signal would, except that no temporary is left: removes the
+// temporary of every AtomicFile not yet committed or discarded, writes `message` to stderr and
+// _exit()s with `exit_status` (no destructors, atexit handlers or stdio flushes: other threads
+// are still writing). Meant for a thread that took SIGINT/SIGTERM from sigwait(), not for a
+// signal handler: it takes the registry's mutex and keeps it to the end, so that no temporary
+// can be created (or renamed over its target) after the sweep. Other threads go on until the
+// _exit; a library that reopens a temporary by name (OpenVDB) could recreate it in that moment.
+[[noreturn]] void RemoveTemporariesAndExit(int exit_status, std::string_view message);
 
 }  // namespace voxel::io

@@ -6,6 +6,7 @@ find_package(prometheus-cpp CONFIG REQUIRED)
 add_library(voxel_server STATIC
   bearer_tokens.cc
   call_registry.cc
+  decode_executor.cc
   job_queue.cc
   logging.cc
   mesh_decoding.cc
@@ -19,6 +20,7 @@ add_library(voxel_server STATIC
   service.cc
   slab_chunker.cc
   slab_stream.cc
+  upload_watchdog.cc
   voxelize_call.cc
   wire_options.cc
 )

@@ -66,6 +66,32 @@ StatusOr<std::shared_ptr<JobQueue::Ticket>> JobQueue::Admit(uint64_t estimated_b
   return std::shared_ptr<Ticket>(new Ticket(this, estimated_bytes));
 }
 
+JobQueue::UploadHold& JobQueue::UploadHold::operator=(UploadHold&& other) noexcept {
+  if (this != &other) {
+    Release();
+    queue_ = std::exchange(other.queue_, nullptr);
+    bytes_ = std::exchange(other.bytes_, 0);
+  }
+  return *this;
+}
+
+bool JobQueue::UploadHold::GrowTo(uint64_t total) {
+  if (queue_ == nullptr) return false;
+  if (total <= bytes_) return true;
+  std::lock_guard<std::mutex> lock(queue_->mutex_);
+  const uint64_t more = total - bytes_;
+  if (more > queue_->limits_.memory_budget_bytes - queue_->reserved_) return false;
+  queue_->reserved_ += more;
+  bytes_ = total;
+  return true;
+}
+
+void JobQueue::UploadHold::Release() {
+  if (queue_ == nullptr || bytes_ == 0) return;
+  std::lock_guard<std::mutex> lock(queue_->mutex_);
+  queue_->reserved_ -= std::exchange(bytes_, 0);
+}
+
 size_t JobQueue::queued() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return queued_;

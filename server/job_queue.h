@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <utility>
 
 #include "common/grid.h"
 #include "common/mesh.h"
@@ -60,6 +61,28 @@ class JobQueue {
     Phase phase_ = Phase::kQueued;  // guarded by queue_->mutex_
   };
 
+  // The bytes an upload buffers while it arrives, held in the same memory budget as the jobs,
+  // so that many slow or stalled uploads cannot take the memory that admission promises to
+  // jobs (or exhaust the host). Released on destruction or by Release(); move-only.
+  class UploadHold {
+   public:
+    UploadHold() = default;
+    UploadHold(UploadHold&& other) noexcept { *this = std::move(other); }
+    UploadHold& operator=(UploadHold&& other) noexcept;
+    ~UploadHold() { Release(); }
+    // Grows the hold to `total` bytes. False, and nothing changes, when the budget has not that
+    // much free now. A smaller `total` changes nothing.
+    bool GrowTo(uint64_t total);
+    void Release();
+    uint64_t bytes() const { return bytes_; }
+
+   private:
+    friend class JobQueue;
+    explicit UploadHold(JobQueue* queue) : queue_(queue) {}
+    JobQueue* queue_ = nullptr;
+    uint64_t bytes_ = 0;
+  };
+
   explicit JobQueue(const AdmissionLimits& limits) : limits_(limits) {}
   JobQueue(const JobQueue&) = delete;
   JobQueue& operator=(const JobQueue&) = delete;
@@ -68,6 +91,9 @@ class JobQueue {
   // `retry_later` (if given) tells a refusal that can succeed later (queue or budget full now)
   // from one that never can (the job alone is over the budget).
   StatusOr<std::shared_ptr<Ticket>> Admit(uint64_t estimated_bytes, bool* retry_later = nullptr);
+
+  // An empty hold on this queue's budget, for one upload.
+  UploadHold HoldForUpload() { return UploadHold(this); }
 
   size_t queued() const;
   size_t running() const;

@@ -2,9 +2,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include "io/draco_decoding.h"
+#include "io/draco_header.h"
 
 namespace voxel::server {
 namespace {
@@ -15,10 +17,22 @@ std::string Describe(const glm::vec3& p) {
   return text;
 }
 
+Status TooManyTriangles(uint64_t triangles, const MeshLimits& limits) {
+  return ResourceExhausted("mesh: " + std::to_string(triangles) +
+                           " triangles exceed the server's max_triangles of " +
+                           std::to_string(limits.max_triangles));
+}
+
 }  // namespace
 
 StatusOr<Mesh> DecodeUploadedMesh(std::string_view bytes, const MeshLimits& limits) {
   if (bytes.empty()) return InvalidArgument("mesh_chunk: no mesh bytes were sent");
+  // From the counts the file declares, before the decode: a decompression bomb is refused in
+  // microseconds instead of after seconds of decoding. The check after the decode stays (the
+  // peek reads only the bitstreams it knows).
+  if (const std::optional<io::DracoMeshCounts> declared = io::PeekDracoMeshCounts(bytes);
+      declared && declared->faces > limits.max_triangles)
+    return TooManyTriangles(declared->faces, limits);
   StatusOr<Mesh> decoded =
       io::DecodeDracoMesh(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
   if (!decoded.ok())
@@ -27,9 +41,7 @@ StatusOr<Mesh> DecodeUploadedMesh(std::string_view bytes, const MeshLimits& limi
 
   if (mesh.triangles.empty()) return InvalidArgument("mesh: has no triangles");
   if (mesh.triangles.size() > limits.max_triangles)
-    return ResourceExhausted("mesh: " + std::to_string(mesh.triangles.size()) +
-                             " triangles exceed the server's max_triangles of " +
-                             std::to_string(limits.max_triangles));
+    return TooManyTriangles(mesh.triangles.size(), limits);
   // The decoder checks indices too; checking again costs little and keeps the engine's
   // precondition local to where it is promised.
   const size_t vertices = mesh.positions.size();

@@ -47,6 +47,8 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   admission.workers = config.workers;
   admission.memory_budget_bytes = config.memory_budget_bytes;
   server->queue_ = std::make_unique<JobQueue>(admission);
+  server->uploads_ = std::make_unique<UploadWatchdog>(config.upload_idle_timeout);
+  server->decoders_ = std::make_unique<DecodeExecutor>(config.decode_threads, config.decode_queue);
   if (!config.metrics_listen.empty()) {
     ASSIGN_OR_RETURN(server->metrics_, ServerMetrics::Start(config.metrics_listen, &server->outcomes_, &server->info_outcomes_,
                                                             server->queue_.get(), server->pool_.get()));
@@ -72,6 +74,8 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   state.pool = server->pool_.get();
   state.queue = server->queue_.get();
   state.calls = &server->calls_;
+  state.uploads = server->uploads_.get();
+  state.decoders = server->decoders_.get();
   state.outcomes = &server->outcomes_;
   state.info_outcomes = &server->info_outcomes_;
   state.tokens = server->tokens_.get();

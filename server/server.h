@@ -17,11 +17,13 @@
 #include "gpu/context_pool.h"
 #include "server/bearer_tokens.h"
 #include "server/call_registry.h"
+#include "server/decode_executor.h"
 #include "server/job_queue.h"
 #include "server/metrics.h"
 #include "server/outcome_counters.h"
 #include "server/server_config.h"
 #include "server/service.h"
+#include "server/upload_watchdog.h"
 
 namespace voxel::server {
 
@@ -58,6 +60,8 @@ class Server {
   std::unique_ptr<BearerTokens> tokens_;
   CallRegistry calls_;
   std::unique_ptr<JobQueue> queue_;
+  std::unique_ptr<UploadWatchdog> uploads_;
+  std::unique_ptr<DecodeExecutor> decoders_;  // before grpc_server_: calls use it until its end
   std::unique_ptr<gpu::ContextPool> pool_;
   std::unique_ptr<ServerMetrics> metrics_;  // after the sources it reads, so destroyed first
   std::unique_ptr<VoxelizerService> service_;

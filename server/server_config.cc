@@ -223,6 +223,19 @@ Flags::Flags(ServerConfig* config) : config_(config) {
           "buffer is full fails RESOURCE_EXHAUSTED, freeing the worker")
       ->type_name("MS")->transform(Unsigned(1, 24ull * 3600 * 1000, false, "milliseconds"))
       ->default_str(count(uint64_t(c.reply_stall_timeout.count())));
+  app_.add_option_function<uint64_t>(
+          "--upload-idle-ms",
+          [config](uint64_t ms) { config->upload_idle_timeout = std::chrono::milliseconds(ms); },
+          "a call whose client sends nothing this long during its upload\n"
+          "is cancelled, freeing its stream and memory")
+      ->type_name("MS")->transform(Unsigned(1, 24ull * 3600 * 1000, false, "milliseconds"))
+      ->default_str(count(uint64_t(c.upload_idle_timeout.count())));
+  app_.add_option("--decode-threads", c.decode_threads,
+                  "threads that decode uploaded meshes (never gRPC's)")
+      ->type_name("N")->transform(Unsigned(1, 256))->default_str(count(c.decode_threads));
+  app_.add_option("--decode-queue", c.decode_queue,
+                  "finished uploads that may wait for a decode thread")
+      ->type_name("N")->transform(Unsigned(1, 1 << 20))->default_str(count(c.decode_queue));
 
   group("TLS and bearer tokens");
   app_.add_option("--tls-cert", c.tls.cert,

@@ -49,6 +49,13 @@ struct ServerConfig {
   // on a client that reads nothing while that buffer is full (server/slab_stream.h).
   uint64_t reply_buffer_bytes = uint64_t(64) << 20;
   std::chrono::milliseconds reply_stall_timeout{30'000};
+  // A call whose client sends nothing this long during its upload is cancelled
+  // (server/upload_watchdog.h).
+  std::chrono::milliseconds upload_idle_timeout{30'000};
+  // Threads that decode uploads off gRPC's threads, and how many finished uploads may wait
+  // for one (server/decode_executor.h).
+  size_t decode_threads = 2;
+  size_t decode_queue = 64;
 
   std::string log_level = "info";  // trace debug info warn error critical off
   LogFormat log_format = LogFormat::kText;

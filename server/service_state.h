@@ -8,12 +8,14 @@
 #include "gpu/job_memory.h"
 #include "server/bearer_tokens.h"
 #include "server/call_registry.h"
+#include "server/decode_executor.h"
 #include "server/job_queue.h"
 #include "server/mesh_decoding.h"
 #include "server/metrics.h"
 #include "server/outcome_counters.h"
 #include "server/request_validation.h"
 #include "server/slab_stream.h"
+#include "server/upload_watchdog.h"
 
 namespace voxel::server {
 
@@ -21,11 +23,13 @@ struct ServiceState {
   RequestLimits request_limits;
   MeshLimits mesh_limits;
   uint64_t max_upload_bytes = 0;
-  SlabStreamLimits stream_limits;
-  gpu::EngineMemory engine_memory;  // which memory model admission applies (gpu/job_memory.h)  // reply messages, buffer and stall bound (slab_stream.h)
+  SlabStreamLimits stream_limits;  // reply messages, buffer and stall bound (slab_stream.h)
+  gpu::EngineMemory engine_memory;  // which memory model admission applies (gpu/job_memory.h)
   gpu::ContextPool* pool = nullptr;
   JobQueue* queue = nullptr;
   CallRegistry* calls = nullptr;
+  UploadWatchdog* uploads = nullptr;         // null: uploads may idle without bound
+  DecodeExecutor* decoders = nullptr;        // null: decode on the reaction's thread (tests)
   OutcomeCounters* outcomes = nullptr;       // Voxelize calls
   OutcomeCounters* info_outcomes = nullptr;  // GetServerInfo calls
   const BearerTokens* tokens = nullptr;      // null without --auth-token-file: no check

@@ -1,5 +1,6 @@
 #include "server/voxelize_call.h"
 
+#include <algorithm>
 #include <utility>
 
 #include <spdlog/spdlog.h>
@@ -67,7 +68,13 @@ VoxelizeCall::VoxelizeCall(grpc::CallbackServerContext* context, const ServiceSt
     return;
   }
   spdlog::debug("job={} call from {}", job_id_, context_->peer());
+  upload_hold_ = state_.queue->HoldForUpload();
+  if (state_.uploads != nullptr) upload_watch_ = state_.uploads->Start(context_);
   Read();
+}
+
+void VoxelizeCall::StopUploadWatch() {
+  if (upload_watch_) upload_watch_->Stop();
 }
 
 void VoxelizeCall::Read() {
@@ -83,16 +90,35 @@ void VoxelizeCall::Write() {
 void VoxelizeCall::OnReadDone(bool ok) {
   order_.Step();
   if (ok) {
+    if (upload_watch_) upload_watch_->Touch();
     HandleRequest();
     return;
   }
-  // No more messages: the client half-closed, or the call broke (cancelled, deadline).
+  // No more messages: the client half-closed, or the call broke (cancelled, deadline, idle).
+  StopUploadWatch();
+  if (upload_watch_ && upload_watch_->expired()) {
+    FinishCall(Cancelled("upload: the client sent nothing for " +
+                         std::to_string(state_.uploads->idle_timeout().count()) +
+                         " ms (--upload-idle-ms); call cancelled"));
+    return;
+  }
   if (context_->IsCancelled() || !token_->Check().ok()) {
     FinishCall(StoppedStatus("call cancelled during upload"));
     return;
   }
   if (first_chunk_) stage_ms_["upload"] = MsBetween(*first_chunk_, Clock::now());
-  StartJob();
+  // Decoding can take seconds: never on gRPC's callback thread (decode_executor.h). No
+  // reaction is pending now, so the call is the decode thread's until it finishes or queues.
+  if (state_.decoders == nullptr) {
+    StartJob();
+  } else if (!state_.decoders->Post([this] {
+               order_.Step();
+               StartJob();
+             })) {
+    context_->AddTrailingMetadata("grpc-retry-pushback-ms", kRetryPushbackMs);
+    FinishCall(ResourceExhausted("decoders busy: " + std::to_string(state_.decoders->queued()) +
+                                 " uploads wait to be decoded; retry later"));
+  }
 }
 
 void VoxelizeCall::HandleRequest() {
@@ -116,6 +142,21 @@ void VoxelizeCall::HandleRequest() {
         return;
       }
       if (!first_chunk_) first_chunk_ = Clock::now();
+      if (const size_t needed = upload_.size() + chunk.size(); needed > upload_.capacity()) {
+        // Grown as std::string would (doubling, here at most to the upload limit), but only
+        // once the memory budget holds the new capacity.
+        const size_t capacity = std::max<size_t>(
+            needed, std::min<uint64_t>(2 * uint64_t(upload_.capacity()), state_.max_upload_bytes));
+        if (!upload_hold_.GrowTo(capacity)) {
+          context_->AddTrailingMetadata("grpc-retry-pushback-ms", kRetryPushbackMs);
+          FinishCall(ResourceExhausted(
+              "memory budget: uploads and admitted jobs hold the server's memory_budget_bytes (" +
+              std::to_string(state_.queue->limits().memory_budget_bytes >> 20) +
+              " MiB) now; retry later"));
+          return;
+        }
+        upload_.reserve(capacity);
+      }
       upload_.append(chunk);
       break;
     }
@@ -160,6 +201,8 @@ void VoxelizeCall::StartJob() {
     return;
   }
   const uint64_t upload_bytes = upload_.size();
+  // The job's estimate counts the upload again, as long as it is held: the hold goes first.
+  upload_hold_.Release();
   bool retry_later = false;
   StatusOr<std::shared_ptr<JobQueue::Ticket>> ticket = state_.queue->Admit(
       EstimateJobBytes(decoded.value(), grid.value(), options->engine, state_.engine_memory,
@@ -316,6 +359,8 @@ void VoxelizeCall::FinishCall(const Status& given) {
   // free them anyway, comes later): a client that sees the outcome, or a scrape of it, may send
   // its next call at once and must find the memory budget free.
   ticket_.reset();
+  upload_hold_.Release();
+  StopUploadWatch();
   state_.outcomes->Count(grpc_status.error_code());
   const double ms = MsBetween(start_, Clock::now());
   if (state_.metrics != nullptr)

@@ -85,6 +85,10 @@ class VoxelizeCall final
   std::string label_;
   std::string upload_;
   std::optional<Clock::time_point> first_chunk_;
+  JobQueue::UploadHold upload_hold_;  // upload_'s capacity, in the memory budget
+  std::shared_ptr<UploadWatchdog::Watch> upload_watch_;  // while uploading, if a watchdog runs
+  // Ends the watch (idempotent); after it the watchdog no longer touches context_.
+  void StopUploadWatch();
 
   // Job and stream.
   Grid grid_;

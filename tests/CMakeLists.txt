@@ -39,7 +39,9 @@ gtest_discover_tests(gpu_tests DISCOVERY_TIMEOUT 60)
 # File formats in and out, without the client.
 add_executable(io_tests
   io/assimp_loading_test.cc
+  io/atomic_file_test.cc
   io/binvox_writer_test.cc
+  io/draco_header_test.cc
   io/mesh_loading_test.cc
   io/vdb_npy_writer_test.cc
   io/volume_formats_test.cc
@@ -101,6 +103,7 @@ gtest_discover_tests(service_tests DISCOVERY_TIMEOUT 60)
 # under SIGTERM, and the GL backend behind the service (skips without an EGL device).
 add_executable(server_tests
   server/bearer_tokens_test.cc
+  server/decompression_bomb_test.cc
   server/drain_test.cc
   server/fault_injection_test.cc
   server/metrics_test.cc
@@ -112,6 +115,7 @@ add_executable(server_tests
   server/server_gl_test.cc
   server/sigterm_test.cc
   server/standard_services_test.cc
+  server/upload_limits_test.cc
   server/slab_chunker_test.cc
   server/slab_stream_test.cc
   server/voxelize_service_test.cc
@@ -119,6 +123,7 @@ add_executable(server_tests
 # draco::draco directly: the tests encode their meshes (and point clouds) themselves.
 target_link_libraries(server_tests PRIVATE voxel_server voxel_client voxel_load voxel_test_shapes voxel_draco_codec draco::draco GTest::gtest_main)
 target_compile_definitions(server_tests PRIVATE
+  VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
   VOXELIZER_SERVER_BINARY="$<TARGET_FILE:voxelizer-server>"
   VOXELIZE_CLI_BINARY="$<TARGET_FILE:voxelize>")
 add_dependencies(server_tests voxelizer-server voxelize)
@@ -135,6 +140,12 @@ add_test(NAME CliBatchEndToEnd
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_batch_e2e_test.sh ${CMAKE_BINARY_DIR}
                  ${CMAKE_SOURCE_DIR}/tests/data)
 set_tests_properties(CliBatchEndToEnd PROPERTIES TIMEOUT 300)
+
+# SIGINT and SIGTERM in the middle of a batch or a streamed binvox: no temporary left behind.
+add_test(NAME CliInterruptEndToEnd
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_interrupt_e2e_test.sh ${CMAKE_BINARY_DIR}
+                 ${CMAKE_SOURCE_DIR}/tests/data)
+set_tests_properties(CliInterruptEndToEnd PROPERTIES TIMEOUT 120)
 
 # voxelize-load: the bounded smoke run, and errors showing in its report and exit code.
 add_test(NAME LoadEndToEnd

@@ -12,18 +12,22 @@ namespace voxel::client {
 
 BatchReport RunBatch(const std::vector<PlannedFile>& plan, const CliOptions& options,
                      const ClientCredentials& credentials, ProgressDisplay& display,
-                     FILE* stats_out) {
+                     FILE* stats_out, BatchProgress& progress) {
   std::vector<size_t> todo;
   std::vector<std::string> reasons(plan.size());  // non-empty: failed
   BatchReport report;
+  auto finished = [&](size_t i, bool ok) {
+    ++progress.finished;
+    display.Finished(i, ok);
+  };
   for (size_t i = 0; i < plan.size(); ++i) {
     if (plan[i].skipped) {
       ++report.skipped;
-      display.Finished(i, true);
+      finished(i, true);
     } else if (!plan[i].refused.ok()) {
       reasons[i] = plan[i].refused.ToString();
       display.PrintError("voxelize: " + plan[i].input + ": " + reasons[i]);
-      display.Finished(i, false);
+      finished(i, false);
     } else {
       todo.push_back(i);
     }
@@ -41,6 +45,7 @@ BatchReport RunBatch(const std::vector<PlannedFile>& plan, const CliOptions& opt
         display.Update(i, name, stage, f);
       });
       if (result.status.ok()) {
+        ++progress.written;
         display.PrintSummary(result.summary);
         if (!result.stats_json.empty()) {
           std::lock_guard<std::mutex> lock(stats_mutex);
@@ -51,7 +56,7 @@ BatchReport RunBatch(const std::vector<PlannedFile>& plan, const CliOptions& opt
         reasons[i] = result.summary;
         display.PrintError("voxelize: " + plan[i].input + ": " + result.summary);
       }
-      display.Finished(i, result.status.ok());
+      finished(i, result.status.ok());
     }
   };
   std::vector<std::thread> threads;

@@ -1,12 +1,15 @@
 // The `voxelize` command: mesh files in, voxel files out, through a server or in-process.
 // Flags are parsed once (cli_options.h); the files are planned before any work (file_plan.h),
-// then run (batch_runner.h).
+// then run (batch_runner.h); SIGINT and SIGTERM end a batch without leaving temporaries
+// (interrupt_handler.h).
 
 #include <cstdio>
+#include <string>
 
 #include "client/cli/batch_runner.h"
 #include "client/cli/cli_options.h"
 #include "client/cli/file_plan.h"
+#include "client/cli/interrupt_handler.h"
 #include "client/lib/health_check.h"
 #include "client/cli/progress_display.h"
 #include "client/lib/voxelizer_client.h"
@@ -65,9 +68,20 @@ int main(int argc, char** argv) {
 
   BatchReport report;
   {
-    ProgressDisplay display(stderr, !options.quiet && IsInteractiveTerminal(stderr), !options.quiet,
-                            plan->size());
-    report = RunBatch(plan.value(), options, credentials.value(), display, stdout);
+    const bool draw = !options.quiet && IsInteractiveTerminal(stderr);
+    const size_t total = plan->size();
+    BatchProgress progress;
+    // Before the batch's workers, gRPC and the engines start, so that they inherit its mask.
+    // Nothing above starts a thread (the health check has returned); the only older ones,
+    // log4cplus's pool (loaded with OpenVDB), block every signal themselves.
+    const InterruptHandler interrupts([&](const char* signal_name) {
+      const std::string files = std::to_string(total) + (total == 1 ? " file" : " files");
+      return std::string(draw ? "\r\033[K" : "") + "voxelize: interrupted by " + signal_name +
+             " after " + std::to_string(progress.finished) + " of " + files + " (" +
+             std::to_string(progress.written) + " written); partial outputs removed\n";
+    });
+    ProgressDisplay display(stderr, draw, !options.quiet, total);
+    report = RunBatch(plan.value(), options, credentials.value(), display, stdout, progress);
   }
   // One file: its summary or error has said it all; a batch ends with the whole story.
   const bool single = plan->size() == 1;

@@ -46,6 +46,32 @@ TEST(JobQueueTest, MemoryStaysReservedUntilTheTicketDies) {
   EXPECT_TRUE(queue.Admit(50).ok());
 }
 
+TEST(JobQueueTest, UploadHoldsShareTheBudgetWithJobs) {
+  JobQueue queue(AdmissionLimits{10, 1, 100});
+  JobQueue::UploadHold first = queue.HoldForUpload();
+  EXPECT_TRUE(first.GrowTo(30));
+  EXPECT_TRUE(first.GrowTo(60));
+  EXPECT_TRUE(first.GrowTo(10)) << "shrinking changes nothing";
+  EXPECT_EQ(first.bytes(), 60u);
+  EXPECT_EQ(queue.reserved_bytes(), 60u);
+  JobQueue::UploadHold second = queue.HoldForUpload();
+  EXPECT_FALSE(second.GrowTo(41)) << "over the 40 bytes left";
+  EXPECT_EQ(second.bytes(), 0u);
+  EXPECT_TRUE(second.GrowTo(40));
+  bool retry_later = false;
+  EXPECT_EQ(queue.Admit(1, &retry_later).status().code(), StatusCode::kResourceExhausted);
+  EXPECT_TRUE(retry_later);
+  {
+    JobQueue::UploadHold moved = std::move(second);
+    EXPECT_EQ(second.bytes(), 0u);
+    EXPECT_EQ(queue.reserved_bytes(), 100u);
+  }  // the moved-to hold gives its 40 back
+  EXPECT_EQ(queue.reserved_bytes(), 60u);
+  first.Release();
+  EXPECT_EQ(queue.reserved_bytes(), 0u);
+  EXPECT_TRUE(queue.Admit(100).ok());
+}
+
 TEST(JobQueueTest, AJobOverTheWholeBudgetSaysSo) {
   JobQueue queue(AdmissionLimits{10, 1, uint64_t(1) << 20});
   auto t = queue.Admit(uint64_t(5) << 20);
