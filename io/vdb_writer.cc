@@ -55,7 +55,8 @@ void AddBand(const BitVolume& volume, uint32_t x0, uint32_t z0, openvdb::FloatTr
   }
 }
 
-openvdb::FloatGrid::Ptr FogGrid(const BitVolume& volume, const Grid& grid, const VolumeMetadata& metadata) {
+openvdb::FloatGrid::Ptr FogGrid(const BitVolume& volume, const Grid& grid, const VolumeMetadata& metadata,
+                                const std::string& name) {
   openvdb::FloatGrid::Ptr vdb = openvdb::FloatGrid::create(0.0f);
   const glm::uvec3 d = volume.dims();
   for (uint32_t x0 = 0; x0 < d.x; x0 += kLeafDim)
@@ -66,7 +67,7 @@ openvdb::FloatGrid::Ptr FogGrid(const BitVolume& volume, const Grid& grid, const
   const glm::dvec3 first_center = grid.Center(0, 0, 0);
   transform->postTranslate(openvdb::Vec3d(first_center.x, first_center.y, first_center.z));
   vdb->setTransform(transform);
-  vdb->setName(metadata.mode == "surface" ? "surface" : "solid");
+  vdb->setName(name);
   vdb->setGridClass(openvdb::GRID_FOG_VOLUME);
   vdb->insertMeta("voxelize_source", openvdb::StringMetadata(metadata.source));
   vdb->insertMeta("voxelize_mode", openvdb::StringMetadata(metadata.mode));
@@ -81,15 +82,17 @@ openvdb::FloatGrid::Ptr FogGrid(const BitVolume& volume, const Grid& grid, const
 }  // namespace
 
 Status WriteVdb(const std::string& path, const BitVolume& volume, const Grid& grid,
-                const VolumeMetadata& metadata) {
+                const VolumeMetadata& metadata, const BitVolume* surface) {
   RETURN_IF_ERROR(CheckWritableVolume("vdb", path, volume, grid));
+  if (surface != nullptr) RETURN_IF_ERROR(CheckWritableVolume("vdb", path, *surface, grid));
   static std::once_flag registered;
   std::call_once(registered, [] { openvdb::initialize(); });  // grid and metadata types
   ASSIGN_OR_RETURN(AtomicFile file, AtomicFile::Create(path));
   try {
-    const openvdb::FloatGrid::Ptr vdb = FogGrid(volume, grid, metadata);
+    openvdb::GridCPtrVec grids{FogGrid(volume, grid, metadata, metadata.mode == "surface" ? "surface" : "solid")};
+    if (surface != nullptr) grids.push_back(FogGrid(*surface, grid, metadata, "surface"));
     openvdb::io::File out(file.temp_path());
-    out.write(openvdb::GridCPtrVec{vdb});
+    out.write(grids);
     out.close();
   } catch (const std::exception& e) {
     return Internal("vdb " + path + ": " + e.what());

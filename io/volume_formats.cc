@@ -78,15 +78,17 @@ std::string_view FormatExtension(VolumeFormat format) { return Info(format).exte
 std::string_view FormatName(VolumeFormat format) { return Info(format).name; }
 bool FormatNeedsCubicGrid(VolumeFormat format) { return format == VolumeFormat::kBinvox; }
 
+bool FormatTakesSurface(VolumeFormat format) { return format == VolumeFormat::kVdb; }
+
 Status WriteVolume(const std::string& path, VolumeFormat format, const BitVolume& volume,
-                   const Grid& grid, const VolumeMetadata& metadata) {
+                   const Grid& grid, const VolumeMetadata& metadata, const BitVolume* surface) {
   switch (format) {
     case VolumeFormat::kBinvox: return WriteBinvox(path, volume, grid);
     case VolumeFormat::kVox: return WriteVox(path, volume, grid);
     case VolumeFormat::kNrrd: return WriteNrrd(path, volume, grid);
     case VolumeFormat::kRaw: return WriteRaw(path, volume, grid);
     case VolumeFormat::kPng: return WritePngPreview(path, volume, grid);
-    case VolumeFormat::kVdb: return WriteVdb(path, volume, grid, metadata);
+    case VolumeFormat::kVdb: return WriteVdb(path, volume, grid, metadata, surface);
     case VolumeFormat::kNpy: return WriteNpy(path, volume, grid);
     case VolumeFormat::kNpz: return WriteNpz(path, volume, grid);
   }

@@ -29,9 +29,13 @@ std::string_view FormatName(VolumeFormat format);
 bool FormatNeedsCubicGrid(VolumeFormat format);
 
 // Writes `volume` to `path` in `format`, atomically. Errors are those of the format's writer.
-// `metadata` goes into the formats that carry it (vdb) and is ignored by the others.
+// `metadata` goes into the formats that carry it (vdb) and is ignored by the others; so does
+// `surface` (solid+surface mode: the surface voxels alone, a second grid of a .vdb).
 Status WriteVolume(const std::string& path, VolumeFormat format, const BitVolume& volume,
-                   const Grid& grid, const VolumeMetadata& metadata = {});
+                   const Grid& grid, const VolumeMetadata& metadata = {},
+                   const BitVolume* surface = nullptr);
+// Whether `format` writes a separate surface volume when WriteVolume is given one.
+bool FormatTakesSurface(VolumeFormat format);
 
 // The checks every writer makes first, so they agree: volume dims equal grid dims, no axis is
 // zero, the voxel size is positive and finite, the origin is finite. INVALID_ARGUMENT naming

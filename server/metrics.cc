@@ -59,6 +59,9 @@ class ServerMetrics::Snapshot : public prometheus::Collectable {
     };
     gauge("voxelizer_queue_depth", "Admitted jobs waiting for a worker.", double(queue_->queued()));
     gauge("voxelizer_jobs_running", "Jobs on a worker now.", double(queue_->running()));
+    gauge("voxelizer_memory_reserved_bytes",
+          "Estimated bytes that admitted jobs and arriving uploads hold in the memory budget.",
+          double(queue_->reserved_bytes()));
     prometheus::MetricFamily rebuilds = Family(
         "voxelizer_context_restarts_total", "Worker GPU contexts rebuilt after a failure.",
         prometheus::MetricType::Counter);

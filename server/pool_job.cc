@@ -38,12 +38,17 @@ class Completion {
   }
   void Answer(StatusOr<gpu::VoxelizeStats> result) {
     if (answered_.exchange(true)) return;
-    job_.ticket->MarkDone();
+    // The pool may hold this job for seconds more (a lost context is rebuilt before it lets
+    // go): its share of the reservation and the mesh go now, so that a client retrying at once
+    // finds the budget as free as the outcome implies. The call drops its own share as it
+    // finishes.
+    std::exchange(job_.ticket, nullptr)->MarkDone();
+    job_.mesh.reset();
     done_(std::move(result), queue_ms_);
   }
 
  private:
-  const PoolJob job_;
+  PoolJob job_;  // its ticket and mesh are released by Answer
   const PoolJobDone done_;
   const Clock::time_point submitted_;
   double queue_ms_ = 0.0;  // written by the worker before Answer, read in Answer

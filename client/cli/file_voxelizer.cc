@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -29,6 +30,7 @@ struct FileVoxelizer::Voxelized {
   std::string where;   // backend, or server and job id
   std::string upload;  // remote: bytes and quantization
   std::vector<std::pair<std::string, double>> stage_ms;  // in the order they happened
+  std::optional<BitVolume> surface;  // solid+surface mode, for formats that keep it apart (vdb)
   bool written = false;  // the outputs were written while voxelizing (streamed binvox)
   double first_runs_ms = -1.0;  // remote: when the first slabs arrived, from the call's start
 };
@@ -66,6 +68,15 @@ bool StreamsEveryOutput(const PlannedFile& file) {
 }
 
 constexpr uint64_t kStreamedMaxVoxels = uint64_t(1) << 36;  // 4096^3
+
+// In solid+surface mode a .vdb also holds the surface voxels alone, which takes a second job
+// in surface mode (the engine hands over only the union).
+bool WantsSeparateSurface(const PlannedFile& file, const gpu::VoxelizeOptions& engine) {
+  if (engine.mode != gpu::Mode::kSolidAndSurface) return false;
+  for (const PlannedOutput& output : file.outputs)
+    if (io::FormatTakesSurface(output.format)) return true;
+  return false;
+}
 
 // The binvox writers of one file's outputs, fed slab by slab; nothing is left on disk unless
 // Finish succeeds.
@@ -150,6 +161,13 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunLocal(const PlannedFile& fi
     if (!result.ok()) return result.status();
     s = result->stats;
     out.volume = std::move(result->volume);
+    if (WantsSeparateSurface(file, options_.job.engine)) {
+      gpu::VoxelizeOptions surface_options = options_.job.engine;
+      surface_options.mode = gpu::Mode::kSurface;
+      StatusOr<gpu::VoxelizeResult> surface = engine->Voxelize(mesh, out.grid, surface_options, never);
+      if (!surface.ok()) return surface.status();
+      out.surface = std::move(surface->volume);
+    }
   }
   out.triangles = s.triangles_in;
   out.dropped = s.triangles_dropped;
@@ -233,6 +251,17 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunRemote(const PlannedFile& f
       out.where = "server job " + r.header.job_id();
       out.first_runs_ms = r.first_runs_ms;
       for (const auto& [name, ms] : r.summary.stage_ms()) out.stage_ms.emplace_back("server." + name, ms);
+      if (WantsSeparateSurface(file, options_.job.engine)) {
+        voxelizer::v1::VoxelizeOptions surface_wire = wire;
+        surface_wire.set_mode(voxelizer::v1::MODE_SURFACE);
+        CallDetails surface_details;
+        StatusOr<RemoteResult> surface = client_->Voxelize(bytes, surface_wire, options_.deadline,
+                                                           size_t(1) << 20, stage, &surface_details);
+        if (!surface.ok()) return surface.status();
+        if (surface->grid.dims != out.grid.dims)
+          return Internal("the surface job's grid differs from the solid job's");
+        out.surface = std::move(surface->volume);
+      }
       return out;
     }
     // RESOURCE_EXHAUSTED is worth retrying only when the server says so (a full queue, not a
@@ -277,7 +306,8 @@ FileResult FileVoxelizer::Run(const PlannedFile& file, unsigned worker, const St
                                          v.groups};
     for (const PlannedOutput& output : file.outputs) {
       MakeParentFolder(output.path);
-      result.status = io::WriteVolume(output.path, output.format, v.volume, v.grid, metadata);
+      result.status = io::WriteVolume(output.path, output.format, v.volume, v.grid, metadata,
+                                      v.surface ? &*v.surface : nullptr);
       if (!result.status.ok()) {
         result.summary = result.status.ToString();
         return result;

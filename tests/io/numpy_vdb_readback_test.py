@@ -88,6 +88,21 @@ class ReadBack(unittest.TestCase):
                               grid_name="surface")
         self.assertEqual(grid["voxelize_mode"], "surface")
 
+    def test_spider_solid_and_surface_keeps_the_surface_as_its_own_grid(self):
+        mesh = DATA / "spider.obj"
+        self.check_all(mesh, "-r", "60", "--mode", "solid+surface")  # "solid": the union
+        union = np.load(self.out.with_suffix(".npy"))
+        surface_only = voxelize(mesh, Path(self.dir.name) / "s", "-r", "60", "--mode", "surface")
+        grid = pyopenvdb.read(str(self.out.with_suffix(".vdb")), "surface")
+        self.assertEqual(grid.gridClass, "fog volume")
+        dense = np.zeros(union.shape, np.float32)
+        grid.copyToArray(dense, ijk=(0, 0, 0))
+        self.assertTrue(np.array_equal(dense, surface_only["volume"].astype(np.float32)))
+        self.assertEqual(grid.activeVoxelCount(), int(surface_only["volume"].sum()))
+        self.assertTrue(np.all(union >= surface_only["volume"]), "the union holds the surface")
+        self.assertLess(grid.activeVoxelCount(), int(union.sum()), "and more than the surface")
+        self.assertEqual(len(pyopenvdb.readAllGridMetadata(str(self.out.with_suffix(".vdb")))), 2)
+
 
 if __name__ == "__main__":
     unittest.main(argv=sys.argv[:1])

@@ -57,8 +57,9 @@ using BackendOrError = StatusOr<std::unique_ptr<gpu::SliceBackend>>;
 // milliseconds, and the outage must last until the test has looked at it.
 class BuildScript {
  public:
-  BuildScript(std::set<int> fails, std::function<BackendOrError()> make)
-      : fails_(std::move(fails)), make_(std::move(make)) {}
+  // Builds in `holds` also wait for Release, whether or not their worker has failed before.
+  BuildScript(std::set<int> fails, std::function<BackendOrError()> make, std::set<int> holds = {})
+      : fails_(std::move(fails)), make_(std::move(make)), holds_(std::move(holds)) {}
 
   static gpu::BackendMaker Maker(const std::shared_ptr<BuildScript>& script) {
     return [script] { return script->Build(); };
@@ -90,7 +91,7 @@ class BuildScript {
         return Unavailable(kInjectedBuildError);
       }
       // Bounded, so that a failed test still shuts its server down (the pool joins this thread).
-      if (failed_on_.count(std::this_thread::get_id()))
+      if (failed_on_.count(std::this_thread::get_id()) || holds_.count(n))
         changed_.wait_for(lock, 60s, [&] { return released_; });
     }
     return make_();
@@ -98,6 +99,7 @@ class BuildScript {
 
   const std::set<int> fails_;
   const std::function<BackendOrError()> make_;
+  const std::set<int> holds_;
   std::mutex mutex_;
   std::condition_variable changed_;
   int builds_ = 0;                         // guarded by mutex_
@@ -352,6 +354,40 @@ TEST(FaultInjectionTest, LostContextWhoseRebuildFailsTwiceRefusesCallsUntilItIsB
             std::string::npos);
   EXPECT_EQ(t.Outcome("UNAVAILABLE"), 1u + kOutageCalls);
   EXPECT_EQ(t.Outcome("OK"), 3u);
+}
+
+// The pool keeps a job whose context was lost until the worker's rebuild ends; the job's memory
+// reservation must not wait for that: the client, told UNAVAILABLE, retries at once.
+TEST(FaultInjectionTest, ALostJobsReservationIsFreeWhenItsClientHearsTheOutcome) {
+  auto lose = std::make_shared<std::atomic<int>>(0);
+  auto begun = std::make_shared<std::atomic<int>>(0);
+  // Builds 1 and 2 are the workers' first contexts; the loss makes one worker build 3 at once,
+  // with the lost job still in hand, and build 3 waits for the test's Release.
+  auto script = std::make_shared<BuildScript>(
+      std::set<int>{},
+      [=]() -> BackendOrError {
+        return std::unique_ptr<gpu::SliceBackend>(std::make_unique<gpu::testing::FlakyBackend>(
+            std::make_unique<gpu::CpuSliceBackend>(1), lose, begun));
+      },
+      std::set<int>{3});
+  ServerConfig config = TestConfig(2);
+  config.metrics_listen = "127.0.0.1:0";
+  ServerHooks hooks;
+  hooks.make_backend = BuildScript::Maker(script);
+  TestServer t = StartServer(config, hooks);
+  ASSERT_TRUE(t.server);
+  ReleaseOnExit release{script};
+  const std::string sphere = EncodeDraco(TestSphere());
+
+  lose->store(1);
+  StatusOr<client::RemoteResult> lost = t.client->Voxelize(sphere, Resolution(48), 30s * kSlowdown);
+  ASSERT_EQ(lost.status().code(), StatusCode::kUnavailable) << lost.status().ToString();
+  ASSERT_TRUE(script->WaitBuilds(3)) << "the lost worker's rebuild must be under way";
+  EXPECT_NE(ScrapeMetrics(t.server->metrics_port()).find("voxelizer_memory_reserved_bytes 0\n"),
+            std::string::npos)
+      << "the lost job still holds memory while its worker rebuilds";
+  // The retry runs on the other worker meanwhile.
+  ExpectEngineResult(t, sphere, Resolution(48));
 }
 
 TEST(FaultInjectionTest, LostGlContextIsRebuiltAndAgreesWithTheCpuEngine) {

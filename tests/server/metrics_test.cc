@@ -32,6 +32,7 @@ TEST(MetricsTest, ScrapeShowsCallsByCodeQueueLatencyVoxelsAndRestarts) {
            "voxelizer_requests_total{code=\"OK\",method=\"GetServerInfo\"} 1",
            "voxelizer_queue_depth 0",
            "voxelizer_jobs_running 0",
+           "voxelizer_memory_reserved_bytes 0",
            "voxelizer_context_restarts_total 0",
            "voxelizer_queue_wait_seconds_count 2",
            "voxelizer_call_duration_seconds_count{code=\"OK\"} 2",

@@ -90,7 +90,8 @@ TEST(UploadLimitsTest, StalledUploadsStayInTheBudgetAndEndAfterTheIdleTimeout) {
       EXPECT_TRUE(o.sent_all);
       const auto idle = o.ended - o.last_write;
       EXPECT_GE(idle, kIdle - 100ms) << "ended before the idle timeout";
-      EXPECT_LE(idle, kIdle + 5s) << "not ended by the idle timeout";
+      // From the client's last write: the server may read the buffered rest much later (TSan).
+      EXPECT_LE(idle, kIdle + 5s * kSlowdown) << "not ended by the idle timeout";
       EXPECT_GT(o.ended, normal_start) << "the normal call must meet a stalled upload";
     } else {
       ++refused;
