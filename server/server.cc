@@ -63,6 +63,7 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   state.stream_limits.chunk_bytes = hooks.chunk_bytes ? hooks.chunk_bytes : kDefaultChunkBytes;
   state.stream_limits.buffer_bytes = config.reply_buffer_bytes;
   state.stream_limits.stall_timeout = config.reply_stall_timeout;
+  state.max_call_time = config.max_call_time;
   // The sweep's model only where every worker runs our own CPU backend with its sweep.
   const std::vector<std::string> renderers = server->pool_->Renderers();
   state.engine_memory.sweep =

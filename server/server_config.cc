@@ -230,6 +230,13 @@ Flags::Flags(ServerConfig* config) : config_(config) {
           "is cancelled, freeing its stream and memory")
       ->type_name("MS")->transform(Unsigned(1, 24ull * 3600 * 1000, false, "milliseconds"))
       ->default_str(count(uint64_t(c.upload_idle_timeout.count())));
+  app_.add_option_function<uint64_t>(
+          "--max-call-ms",
+          [config](uint64_t ms) { config->max_call_time = std::chrono::milliseconds(ms); },
+          "a Voxelize call still running after this long (upload to\n"
+          "summary) ends DEADLINE_EXCEEDED, whatever its client's deadline")
+      ->type_name("MS")->transform(Unsigned(1, 7ull * 24 * 3600 * 1000, false, "milliseconds"))
+      ->default_str(count(uint64_t(c.max_call_time.count())));
   app_.add_option("--decode-threads", c.decode_threads,
                   "threads that decode uploaded meshes (never gRPC's)")
       ->type_name("N")->transform(Unsigned(1, 256))->default_str(count(c.decode_threads));

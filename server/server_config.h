@@ -52,6 +52,9 @@ struct ServerConfig {
   // A call whose client sends nothing this long during its upload is cancelled
   // (server/upload_watchdog.h).
   std::chrono::milliseconds upload_idle_timeout{30'000};
+  // The longest a Voxelize call may take, upload to summary, whatever deadline its client set:
+  // bounds jobs that run far longer than expected (e.g. unbatched ones with many parts).
+  std::chrono::milliseconds max_call_time{3'600'000};
   // Threads that decode uploads off gRPC's threads, and how many finished uploads may wait
   // for one (server/decode_executor.h).
   size_t decode_threads = 2;

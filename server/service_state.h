@@ -24,6 +24,7 @@ struct ServiceState {
   MeshLimits mesh_limits;
   uint64_t max_upload_bytes = 0;
   SlabStreamLimits stream_limits;  // reply messages, buffer and stall bound (slab_stream.h)
+  std::chrono::milliseconds max_call_time{std::chrono::hours(1)};  // --max-call-ms
   gpu::EngineMemory engine_memory;  // which memory model admission applies (gpu/job_memory.h)
   gpu::ContextPool* pool = nullptr;
   JobQueue* queue = nullptr;

@@ -32,15 +32,18 @@ double MsBetween(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-// gRPC gives the deadline on the system clock (time_point::max() when there is none); the
-// engine checks a steady one.
-std::shared_ptr<gpu::CancelToken> TokenFor(const grpc::CallbackServerContext& context) {
-  const auto deadline = context.deadline();
+// The client's deadline or the server's --max-call-ms, whichever comes first; `server_bound`
+// says it is the server's. gRPC gives the deadline on the system clock (time_point::max() when
+// there is none); the engine checks a steady one.
+std::shared_ptr<gpu::CancelToken> TokenFor(const grpc::CallbackServerContext& context,
+                                           std::chrono::milliseconds max_call_time,
+                                           bool* server_bound) {
   const auto now = std::chrono::system_clock::now();
-  if (deadline >= now + std::chrono::hours(24 * 365))
-    return std::make_shared<gpu::CancelToken>();
-  return std::make_shared<gpu::CancelToken>(
-      Clock::now() + std::chrono::duration_cast<Clock::duration>(deadline - now));
+  const auto client_left = context.deadline() - now;
+  *server_bound = client_left > max_call_time;
+  const auto left = std::min<std::chrono::system_clock::duration>(client_left, max_call_time);
+  return std::make_shared<gpu::CancelToken>(Clock::now() +
+                                            std::chrono::duration_cast<Clock::duration>(left));
 }
 
 }  // namespace
@@ -48,7 +51,7 @@ std::shared_ptr<gpu::CancelToken> TokenFor(const grpc::CallbackServerContext& co
 VoxelizeCall::VoxelizeCall(grpc::CallbackServerContext* context, const ServiceState& state,
                            std::string job_id, const Status& admission)
     : context_(context), state_(state), job_id_(std::move(job_id)), start_(Clock::now()),
-      token_(TokenFor(*context)),
+      token_(TokenFor(*context, state.max_call_time, &server_bound_)),
       stream_(std::make_unique<SlabStream>(
           state.stream_limits,
           [this] {
@@ -351,9 +354,13 @@ Status VoxelizeCall::StoppedStatus(const std::string& what) const {
 }
 
 void VoxelizeCall::FinishCall(const Status& given) {
-  const Status status = given.code() == StatusCode::kCancelled && deadline_passed_.load()
-                            ? DeadlineExceeded("deadline passed: " + given.message())
-                            : given;
+  Status status = given.code() == StatusCode::kCancelled && deadline_passed_.load()
+                      ? DeadlineExceeded("deadline passed: " + given.message())
+                      : given;
+  if (status.code() == StatusCode::kDeadlineExceeded && server_bound_)
+    status = DeadlineExceeded("the call ran past the server's --max-call-ms of " +
+                              std::to_string(state_.max_call_time.count()) + " ms: " +
+                              status.message());
   const grpc::Status grpc_status = rpc::ToGrpcStatus(status);
   // The volume and its reservation go before the call counts as finished (OnDone, which would
   // free them anyway, comes later): a client that sees the outcome, or a scrape of it, may send

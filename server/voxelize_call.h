@@ -74,6 +74,7 @@ class VoxelizeCall final
   const ServiceState state_;
   const std::string job_id_;
   const Clock::time_point start_;
+  bool server_bound_ = false;  // the token's deadline is --max-call-ms, not the client's
   const std::shared_ptr<gpu::CancelToken> token_;  // the deadline; cancelled by OnCancel
   CallRegistry::Registration registration_;
   std::atomic<bool> deadline_passed_{false};  // set by OnCancel

@@ -404,7 +404,7 @@ TEST(ServerConfigTest, UsageListsEveryFlagWithItsDefault) {
           << key << " = " << value << "\n" << usage;
     }
   }
-  EXPECT_EQ(listed, 26);
+  EXPECT_EQ(listed, 27);
   for (const char* text : {"\n  -h, --help ", "\n  --config FILE ", "\n  --print-config ",
                            "VOXELIZER_<FLAG>", "each overriding the one before"})
     EXPECT_NE(usage.find(text), std::string::npos) << text << "\n" << usage;

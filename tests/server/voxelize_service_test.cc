@@ -285,6 +285,25 @@ TEST(VoxelizeServiceTest, DeadlineWhileRunningStopsTheJobAndFreesTheWorker) {
   ExpectServes(t, sphere);
 }
 
+// A job that runs too long (an unbatched mesh of many parts) is bounded by the server, whatever
+// deadline its client set (none here).
+TEST(VoxelizeServiceTest, MaxCallTimeStopsAJobWhoseClientSetNoDeadline) {
+  auto gate = std::make_shared<Gate>();
+  ServerConfig config = TestConfig(1, 4);
+  config.max_call_time = 400ms * kSlowdown;
+  TestServer t = StartServer(config, GatedHooks(gate));
+  ASSERT_TRUE(t.server);
+  const std::string sphere = EncodeDraco(TestSphere());
+  StatusOr<client::RemoteResult> late = t.client->Voxelize(sphere, Resolution(16), 0ms);
+  EXPECT_EQ(late.status().code(), StatusCode::kDeadlineExceeded) << late.status().ToString();
+  EXPECT_NE(late.status().message().find("--max-call-ms of " + std::to_string(config.max_call_time.count())),
+            std::string::npos)
+      << late.status().message();
+  EXPECT_TRUE(gate->WaitStopped(1));  // left the pass through its token, not the gate
+  gate->Open();
+  ExpectServes(t, sphere);
+}
+
 TEST(VoxelizeServiceTest, ClientCancellingWhileRunningFreesTheWorker) {
   auto gate = std::make_shared<Gate>();
   TestServer t = StartServer(TestConfig(1, 4), GatedHooks(gate));
