@@ -118,9 +118,8 @@ void VoxelizeCall::OnReadDone(bool ok) {
                order_.Step();
                StartJob();
              })) {
-    context_->AddTrailingMetadata("grpc-retry-pushback-ms", kRetryPushbackMs);
-    FinishCall(ResourceExhausted("decoders busy: " + std::to_string(state_.decoders->queued()) +
-                                 " uploads wait to be decoded; retry later"));
+    FinishRetryLater(ResourceExhausted("decoders busy: " + std::to_string(state_.decoders->queued()) +
+                                       " uploads wait to be decoded; retry later"));
   }
 }
 
@@ -151,8 +150,7 @@ void VoxelizeCall::HandleRequest() {
         const size_t capacity = std::max<size_t>(
             needed, std::min<uint64_t>(2 * uint64_t(upload_.capacity()), state_.max_upload_bytes));
         if (!upload_hold_.GrowTo(capacity)) {
-          context_->AddTrailingMetadata("grpc-retry-pushback-ms", kRetryPushbackMs);
-          FinishCall(ResourceExhausted(
+          FinishRetryLater(ResourceExhausted(
               "memory budget: uploads and admitted jobs hold the server's memory_budget_bytes (" +
               std::to_string(state_.queue->limits().memory_budget_bytes >> 20) +
               " MiB) now; retry later"));
@@ -212,9 +210,11 @@ void VoxelizeCall::StartJob() {
                        upload_bytes, state_.stream_limits.buffer_bytes),
       &retry_later);
   if (!ticket.ok()) {
-    // gRFC A6's trailer: clients retry after this pause; without it, RESOURCE_EXHAUSTED is final.
-    if (retry_later) context_->AddTrailingMetadata("grpc-retry-pushback-ms", kRetryPushbackMs);
-    FinishCall(ticket.status());
+    if (retry_later) {
+      FinishRetryLater(ticket.status());
+    } else {
+      FinishCall(ticket.status());
+    }
     return;
   }
   ticket_ = ticket.value();
@@ -345,6 +345,12 @@ void VoxelizeCall::OnCancel() {
 void VoxelizeCall::OnDone() {
   order_.Step();
   delete this;
+}
+
+void VoxelizeCall::FinishRetryLater(const Status& status) {
+  // gRFC A6's trailer: clients retry after this pause; without it, RESOURCE_EXHAUSTED is final.
+  context_->AddTrailingMetadata("grpc-retry-pushback-ms", kRetryPushbackMs);
+  FinishCall(status);
 }
 
 Status VoxelizeCall::StoppedStatus(const std::string& what) const {

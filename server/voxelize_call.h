@@ -66,6 +66,9 @@ class VoxelizeCall final
   void Write();
   // Logs, counts and finishes the call; touches nothing of *this afterwards.
   void FinishCall(const Status& status);
+  // FinishCall for a refusal that can succeed later (a full budget, queue or decoder queue),
+  // with the retry-pushback trailer that tells clients so.
+  void FinishRetryLater(const Status& status);
   // The status for a stream that broke or a job that stopped early: the token's reason
   // (deadline or cancellation) when it has one.
   Status StoppedStatus(const std::string& what) const;

@@ -107,6 +107,16 @@ class BuildScript {
   bool released_ = false;                  // guarded by mutex_
 };
 
+// CPU backends that fail UNAVAILABLE (a lost context) while `lose` counts down, counting the
+// jobs they begin in `begun`.
+std::function<BackendOrError()> FlakyCpuBackends(std::shared_ptr<std::atomic<int>> lose,
+                                                 std::shared_ptr<std::atomic<int>> begun) {
+  return [=]() -> BackendOrError {
+    return std::unique_ptr<gpu::SliceBackend>(std::make_unique<gpu::testing::FlakyBackend>(
+        std::make_unique<gpu::CpuSliceBackend>(1), lose, begun));
+  };
+}
+
 // Declared after the server: lets a waiting build go before the server's shutdown joins it.
 struct ReleaseOnExit {
   std::shared_ptr<BuildScript> script;
@@ -304,10 +314,7 @@ TEST(FaultInjectionTest, LostContextWhoseRebuildFailsTwiceRefusesCallsUntilItIsB
   auto begun = std::make_shared<std::atomic<int>>(0);
   // Build 1 is the first context; the loss makes the worker build 2 and 3, which fail; build 4
   // succeeds once the test releases it.
-  auto script = std::make_shared<BuildScript>(std::set<int>{2, 3}, [=]() -> BackendOrError {
-    return std::unique_ptr<gpu::SliceBackend>(std::make_unique<gpu::testing::FlakyBackend>(
-        std::make_unique<gpu::CpuSliceBackend>(1), lose, begun));
-  });
+  auto script = std::make_shared<BuildScript>(std::set<int>{2, 3}, FlakyCpuBackends(lose, begun));
   ServerConfig config = TestConfig(1);
   config.metrics_listen = "127.0.0.1:0";
   ServerHooks hooks;
@@ -363,13 +370,8 @@ TEST(FaultInjectionTest, ALostJobsReservationIsFreeWhenItsClientHearsTheOutcome)
   auto begun = std::make_shared<std::atomic<int>>(0);
   // Builds 1 and 2 are the workers' first contexts; the loss makes one worker build 3 at once,
   // with the lost job still in hand, and build 3 waits for the test's Release.
-  auto script = std::make_shared<BuildScript>(
-      std::set<int>{},
-      [=]() -> BackendOrError {
-        return std::unique_ptr<gpu::SliceBackend>(std::make_unique<gpu::testing::FlakyBackend>(
-            std::make_unique<gpu::CpuSliceBackend>(1), lose, begun));
-      },
-      std::set<int>{3});
+  auto script = std::make_shared<BuildScript>(std::set<int>{}, FlakyCpuBackends(lose, begun),
+                                              std::set<int>{3});
   ServerConfig config = TestConfig(2);
   config.metrics_listen = "127.0.0.1:0";
   ServerHooks hooks;

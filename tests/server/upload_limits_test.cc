@@ -47,6 +47,10 @@ UploadOutcome UploadAndStall(v1::Voxelizer::Stub& stub, int chunks, std::latch& 
   return outcome;
 }
 
+// Starts the peak-RSS count again (Linux: "5" to clear_refs), so that tests run before this one
+// in the same process do not count.
+void ResetPeakRss() { std::ofstream("/proc/self/clear_refs") << "5"; }
+
 // Peak resident memory of this process, which holds the server and the small client side.
 uint64_t PeakRssBytes() {
   std::ifstream status("/proc/self/status");
@@ -60,6 +64,7 @@ TEST(UploadLimitsTest, StalledUploadsStayInTheBudgetAndEndAfterTheIdleTimeout) {
   constexpr int kClients = 12;
   constexpr int kChunks = 24;  // MiB each: a 32 MiB buffer, so two fit in the budget
   constexpr auto kIdle = 3000ms;
+  ResetPeakRss();
   ServerConfig config = TestConfig(1);
   config.memory_budget_bytes = kBudget;
   config.upload_idle_timeout = kIdle;
