@@ -16,6 +16,8 @@
 #include "common/json_dump.h"
 #include "gpu/backend_factory.h"
 #include "gpu/cpu/cpu_slice_backend.h"
+#include "gpu/gl/egl_context.h"
+#include "gpu/gl/egl_display.h"
 #include "gpu/job_memory.h"
 #include "gpu/option_names.h"
 #include "gpu/voxelizer.h"
@@ -49,6 +51,37 @@ void AddNamed(CLI::App& app, const std::string& flag, T* value, Parse parse, con
       ->type_name("NAME");
 }
 
+// --list-devices: each EGL device with its EGL vendor and GL renderer (both need the device
+// initialized and a context made on it), as text or one JSON object.
+int ListDevices(bool json) {
+  using namespace voxel;
+  StatusOr<std::vector<gpu::EglDeviceInfo>> devices = gpu::ListEglDevices();
+  if (!devices.ok()) return std::fprintf(stderr, "%s\n", devices.status().ToString().c_str()), 1;
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const gpu::EglDeviceInfo& device : *devices) {
+    std::string vendor, renderer, error;
+    StatusOr<std::shared_ptr<gpu::EglDisplay>> display = gpu::EglDisplay::Shared(std::to_string(device.index));
+    if (display.ok()) {
+      vendor = display.value()->device().vendor;
+      StatusOr<std::unique_ptr<gpu::EglContext>> context = gpu::EglContext::Create(display.value());
+      if (context.ok()) renderer = context.value()->renderer();
+      else error = context.status().ToString();
+    } else {
+      error = display.status().ToString();
+    }
+    const bool nvidia = device.nvidia || vendor.find("NVIDIA") != std::string::npos;
+    list.push_back({{"index", device.index}, {"software", device.software}, {"nvidia", nvidia},
+                    {"vendor", vendor}, {"renderer", renderer}, {"error", error},
+                    {"extensions", device.extensions}});
+    if (!json)
+      std::printf("egl device %d: %s%s, EGL vendor '%s', GL renderer '%s'%s%s\n", device.index,
+                  device.software ? "software" : "hardware", nvidia ? " (NVIDIA)" : "", vendor.c_str(),
+                  renderer.c_str(), error.empty() ? "" : ", error: ", error.c_str());
+  }
+  if (json) std::printf("%s\n", DumpJson(nlohmann::ordered_json{{"devices", list}}).c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -62,10 +95,14 @@ int main(int argc, char** argv) {
   bool json = false;
 
   CLI::App app("Times one voxelization job on a warm engine.", "engine_bench");
-  app.add_option("mesh", path, "mesh file (any format voxelize reads)")->required();
-  app.add_option("-r,--resolution", grid_options.resolution, "voxels along the longest side")
-      ->required()
-      ->check(CLI::Range(1u, 65535u));
+  bool list_devices = false;
+  app.add_flag("--list-devices", list_devices,
+               "print the EGL devices (index, hardware or software, EGL vendor, GL renderer)\n"
+               "and exit; with --json as one JSON object");
+  CLI::Option* mesh_option = app.add_option("mesh", path, "mesh file (any format voxelize reads)");
+  CLI::Option* resolution_option =
+      app.add_option("-r,--resolution", grid_options.resolution, "voxels along the longest side")
+          ->check(CLI::Range(1u, 65535u));
   AddNamed(app, "--method", &options.method, gpu::ParseMethod, "grouped | traditional | x | y | z");
   AddNamed(app, "--mode", &options.mode, gpu::ParseMode, "solid | surface | solid+surface");
   AddNamed(app, "--vote", &options.vote, gpu::ParseVote, "leak-aware | plain");
@@ -77,6 +114,9 @@ int main(int argc, char** argv) {
         return kind.ok() ? std::optional(kind.value()) : std::nullopt;
       },
       "gl (default) | cpu | auto");
+  app.add_option("--egl-device", backend_options.egl_device,
+                 "GL backend's EGL device: auto | hardware | software | an index")
+      ->capture_default_str();
   app.add_option("--repeat", repeat, "warm runs after the cold one")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
@@ -95,6 +135,9 @@ int main(int argc, char** argv) {
     const int help = app.exit(e);  // prints the help, or the error and a hint
     return e.get_exit_code() == 0 ? help : 2;
   }
+  if (list_devices) return ListDevices(json);
+  if (mesh_option->count() == 0 || resolution_option->count() == 0)
+    return std::fprintf(stderr, "engine_bench: a mesh and -r N are required (see --help)\n"), 2;
 
   if (streamed) grid_options.max_voxels = ~uint64_t(0);
   StatusOr<Mesh> mesh = io::LoadMesh(path);

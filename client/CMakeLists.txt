@@ -4,6 +4,7 @@ add_library(voxel_client STATIC
   lib/channel_security.cc
   lib/health_check.cc
   lib/job_settings.cc
+  lib/split_job.cc
   lib/upload_encoding.cc
   lib/voxelizer_client.cc
 )

@@ -25,3 +25,8 @@ add_library(voxel_engine STATIC
 )
 target_link_libraries(voxel_engine PUBLIC voxel_mesh_prep voxel_common Threads::Threads OpenGL::EGL
                       OpenGL::OpenGL)
+
+# Generalized winding numbers of one group (Barill et al.'s fast evaluator and the exact sum),
+# CPU only; not yet used by the engine (issue 17).
+add_library(voxel_winding STATIC winding/fast_winding_number.cc)
+target_link_libraries(voxel_winding PUBLIC voxel_common Threads::Threads)

@@ -25,7 +25,12 @@ std::future<T> Ready(T value) {
 
 StatusOr<std::unique_ptr<ContextPool>> ContextPool::Create(const ContextPoolOptions& options) {
   if (options.workers == 0) return InvalidArgument("context pool: workers must be at least 1");
+  std::vector<BackendOptions> backends(options.workers, options.backend);
+  if (!options.make_backend) {
+    ASSIGN_OR_RETURN(backends, WorkerBackendOptions(options.backend, options.workers));
+  }
   std::unique_ptr<ContextPool> pool(new ContextPool(options));
+  for (size_t i = 0; i < backends.size(); ++i) pool->workers_[i].backend = backends[i];
   for (size_t i = 0; i < pool->workers_.size(); ++i) {
     try {
       pool->workers_[i].thread = std::thread(&ContextPool::WorkerMain, pool.get(), i);
@@ -109,10 +114,16 @@ std::future<Status> ContextPool::Lease(std::function<Status(Voxelizer&)> fn,
 }
 
 std::vector<std::string> ContextPool::Renderers() const {
-  std::lock_guard<std::mutex> lock(mutex_);
   std::vector<std::string> names;
-  for (const Worker& worker : workers_) names.push_back(worker.renderer);
+  for (const WorkerInfo& worker : WorkerInfos()) names.push_back(worker.renderer);
   return names;
+}
+
+std::vector<ContextPool::WorkerInfo> ContextPool::WorkerInfos() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<WorkerInfo> infos;
+  for (const Worker& worker : workers_) infos.push_back({worker.renderer, worker.jobs});
+  return infos;
 }
 
 size_t ContextPool::queued() const {
@@ -162,6 +173,7 @@ void ContextPool::WorkerMain(size_t index) {
       if (stopping_) break;  // the destructor has answered whatever was queued
       job = std::move(queue_.front());
       queue_.pop_front();
+      ++workers_[index].jobs;
     }
     if (RunJob(job, *voxelizer).code() == StatusCode::kUnavailable) {
       voxelizer.reset();  // before building anew: the driver may need the memory back
@@ -172,7 +184,7 @@ void ContextPool::WorkerMain(size_t index) {
 
 Status ContextPool::Build(size_t index, std::unique_ptr<Voxelizer>* voxelizer, bool first) {
   StatusOr<std::unique_ptr<SliceBackend>> backend =
-      options_.make_backend ? options_.make_backend() : CreateBackend(options_.backend);
+      options_.make_backend ? options_.make_backend() : CreateBackend(workers_[index].backend);
   Status status;
   std::unique_ptr<Voxelizer> built;
   if (!backend.ok()) {

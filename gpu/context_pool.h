@@ -45,7 +45,9 @@ using BackendMaker = std::function<StatusOr<std::unique_ptr<SliceBackend>>()>;
 
 struct ContextPoolOptions {
   size_t workers = 1;      // threads, hence contexts; must be >= 1
-  BackendOptions backend;  // what each worker passes to CreateBackend
+  // What the workers pass to CreateBackend, each with its own device where egl_device is "all"
+  // or a list (WorkerBackendOptions: worker i on the list's device i % n).
+  BackendOptions backend;
   // When set, used instead of CreateBackend(backend), on the worker's thread, for every build
   // and rebuild: tests inject failing backends through it. Called concurrently from several
   // workers, so it must be thread-safe.
@@ -55,7 +57,8 @@ struct ContextPoolOptions {
 class ContextPool {
  public:
   // Starts the workers and waits until each has tried to build its backend once.
-  // INVALID_ARGUMENT when workers == 0. UNAVAILABLE naming the errors when no worker could
+  // INVALID_ARGUMENT when workers == 0, and WorkerBackendOptions' errors for a bad device list
+  // (before any worker starts). UNAVAILABLE naming the errors when no worker could
   // build one; when only some failed, the pool starts and those keep retrying in the
   // background (Renderers() shows which).
   static StatusOr<std::unique_ptr<ContextPool>> Create(const ContextPoolOptions& options);
@@ -86,9 +89,14 @@ class ContextPool {
                             std::shared_ptr<const CancelToken> token = nullptr);
 
   size_t workers() const { return workers_.size(); }
-  // Per worker: its backend's Name() ("gl: <renderer>" or "cpu"), or "unavailable: <error>"
-  // while it has none.
+  // Per worker: its backend's Name() ("gl: <renderer> [egl device N]" or "cpu"), or
+  // "unavailable: <error>" while it has none.
   std::vector<std::string> Renderers() const;
+  struct WorkerInfo {
+    std::string renderer;  // as Renderers()
+    uint64_t jobs = 0;     // jobs it has taken from the queue
+  };
+  std::vector<WorkerInfo> WorkerInfos() const;
   // Backends built after a worker's first attempt, i.e. replacements for a lost context or
   // for a failed first build.
   uint64_t rebuilds() const { return rebuilds_.load(std::memory_order_relaxed); }
@@ -106,8 +114,10 @@ class ContextPool {
   };
   struct Worker {
     std::thread thread;
+    BackendOptions backend;  // set before the thread starts; read by it only
     // All guarded by mutex_.
     std::string renderer;
+    uint64_t jobs = 0;
     std::string error;     // its last build error, "" once a build succeeds
     bool started = false;  // first build attempted
     bool healthy = false;  // its last build succeeded (stays true while it rebuilds)

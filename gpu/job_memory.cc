@@ -10,9 +10,13 @@ namespace voxel::gpu {
 namespace {
 
 // The sweep's bytes per element (crossing_sweep.cc): a crossing is 8 bytes once sorted and 12
-// in its thread's unsorted part, which push_back grows by doubling (up to 2x its size).
-constexpr double kBytesPerCrossing = 8.0 + 12.0 * 2.0;
-constexpr double kBytesPerXToggle = 8.0 + 12.0 * 2.0;
+// in its thread's unsorted part, which push_back grows by doubling (up to 2x its size); the
+// unsorted parts are shared by the axes, one axis at a time. An X crossing makes at most two
+// toggles, 8 bytes each, through parts of 12 reserved at two a crossing.
+constexpr double kBytesPerSortedCrossing = 8.0;
+constexpr double kBytesPerUnsortedCrossing = 12.0 * 2.0;
+constexpr double kBytesPerXToggles = 8.0 * 2.0;
+constexpr double kBytesPerXToggleParts = 12.0 * 2.0;
 constexpr double kBytesPerColumn = 4.0;  // offsets
 
 // The job's window in voxels: the mesh's voxel box and one voxel more (as Voxelizer crops).
@@ -67,13 +71,29 @@ uint64_t EstimateEngineBytes(const Mesh& mesh, const Grid& grid, const VoxelizeO
   if (!engine.sweep || options.mode != Mode::kSolid) return JobVolumeBytes(grid) + uint64_t(prep);
 
   const glm::dvec3 w = WindowDims(mesh, grid);
-  const std::array<uint64_t, 3> crossings = EstimateCrossings(mesh, grid);
+  const std::array<uint64_t, 3> c = EstimateCrossings(mesh, grid);
+  const double x_columns = kBytesPerColumn * (w.y * w.z + 1);
+  const double yz = double(c[1] + c[2]);
   double bytes = prep;
-  for (int axis = 0; axis < 3; ++axis) {
-    const int u = (axis + 1) % 3, v = (axis + 2) % 3;
-    bytes += kBytesPerColumn * (w[u] * w[v] + 1) + kBytesPerCrossing * double(crossings[axis]);
+  if (engine.run_crossings == 0 || yz <= double(engine.run_crossings)) {
+    // One run: every axis's crossings at once.
+    bytes += x_columns + kBytesPerColumn * (w.z * w.x + w.x * w.y + 2) +
+             kBytesPerSortedCrossing * double(c[0] + c[1] + c[2]) +
+             kBytesPerUnsortedCrossing * double(std::max({c[0], c[1], c[2]})) +
+             (kBytesPerXToggles + kBytesPerXToggleParts) * double(c[0]);
+  } else {
+    // Runs of slabs: first the X crossings and their toggles, then the toggles and one run's
+    // Y and Z crossings at a time (a run is cut before it passes the budget; its column
+    // offsets follow its width, taken at twice the mean for uneven meshes).
+    const double x_phase = x_columns + (kBytesPerSortedCrossing + kBytesPerUnsortedCrossing +
+                                        kBytesPerXToggles) * double(c[0]);
+    const double run = double(engine.run_crossings);
+    const double run_width = std::min(w.x, 2.0 * w.x * run / yz + 1.0);
+    const double run_phase = kBytesPerXToggles * double(c[0]) +
+                             kBytesPerColumn * (w.z + w.y) * run_width +
+                             (kBytesPerSortedCrossing + kBytesPerUnsortedCrossing) * run;
+    bytes += std::max(x_phase, run_phase);
   }
-  bytes += kBytesPerXToggle * double(crossings[0]);
   // Per thread: 3 axes x 3 signals of slab planes, the X state, the output rows; and one
   // slab of the full grid for the caller's sink.
   const double plane = w.z * std::ceil(w.y / 64.0) * 8.0;

@@ -5,7 +5,9 @@
 // - The CPU backend's crossing sweep (gpu/cpu/crossing_sweep.h) on a solid job holds no volume
 //   of the grid: per axis the column offsets of the job's window and its crossings (each
 //   triangle covers its projected area in columns on average, never more than its projected
-//   bounding box holds), the X toggles, and each thread's slab planes. O(surface), not O(volume).
+//   bounding box holds), the X toggles, and each thread's slab planes. O(surface), not O(volume);
+//   on large grids the Y and Z crossings are held a run of slabs at a time (kSweepRunCrossings),
+//   so that only the X axis's are O(surface).
 // - Every other job (the GL backend, surface modes, the pass-by-pass CPU path) holds up to
 //   kMaxVolumesPerJob bit volumes of the grid (JobVolumeBytes).
 // Neither counts the caller's own output (a returned volume, a reply buffer): callers add it.
@@ -23,9 +25,14 @@
 
 namespace voxel::gpu {
 
+// The Y and Z crossings the sweep holds at once by default (SweepInput::run_crossings).
+inline constexpr uint64_t kSweepRunCrossings = uint64_t(4) << 20;
+
 struct EngineMemory {
   bool sweep = false;  // the worker's backend renders the whole solid (RendersWholeSolid)
   unsigned threads = 1;  // the sweep's threads
+  // The sweep's Y and Z crossings held at once (gpu/cpu/crossing_sweep.h SweepInput); 0: all.
+  uint64_t run_crossings = kSweepRunCrossings;
 };
 
 // Columns (centers at half-integers) a triangle, in grid units, covers along `axis`: its

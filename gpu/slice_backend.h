@@ -55,10 +55,13 @@ BitVolume MakeColumnMask(int axis, const Grid& grid);
 class SliceBackend {
  public:
   virtual ~SliceBackend() = default;
-  // "cpu" or "gl: <GL_RENDERER>".
+  // "cpu" or "gl: <GL_RENDERER> [egl device N]".
   virtual std::string Name() const = 0;
-  // Takes the job's mesh; valid until the next Begin. Called once per job.
+  // Takes the job's mesh and plan, which the caller keeps alive until End. Called once per job.
   virtual Status Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) = 0;
+  // Forgets Begin's mesh and plan (the job is over): until the next Begin, the Render calls
+  // fail FAILED_PRECONDITION instead of reading memory the caller freed.
+  virtual void End() {}
   // Renders the parity of plan.passes[pass] along `axis` into `out` (dims = grid dims; the
   // column masks are used for open passes only and may be null otherwise). Adds the draws it
   // made to *draws.
@@ -67,19 +70,27 @@ class SliceBackend {
   // Optional, for backends that make the whole solid at once (the CPU backend's crossing
   // sweep): the solid of the job's passes along `axes`, voted leak-aware (`leak_aware`, with
   // all three axes) or plainly, with the same voxels as RenderPass per pass plus gpu/vote.h,
-  // each row handed to `rows` (in order and one at a time when `ordered`). Only called when
-  // RendersWholeSolid(). Adds per-stage times to *stage_ms and the passes per axis to draws.
+  // each row handed to `rows` (in order and one at a time when `ordered`). Only the rows of
+  // slabs [x_begin, x_end) of the job's grid are made. Only called when RendersWholeSolid().
+  // Adds per-stage times to *stage_ms and the passes per axis to draws.
   virtual bool RendersWholeSolid() const { return false; }
   virtual Status RenderSolid(const std::array<bool, 3>& axes, bool leak_aware,
-                             const SolidRowSink& rows, bool ordered, std::array<uint32_t, 3>* draws,
+                             const SolidRowSink& rows, bool ordered, uint32_t x_begin,
+                             uint32_t x_end, std::array<uint32_t, 3>* draws,
                              std::map<std::string, double>* stage_ms, const CancelToken& cancel) {
-    (void)axes, (void)leak_aware, (void)rows, (void)ordered, (void)draws, (void)stage_ms, (void)cancel;
+    (void)axes, (void)leak_aware, (void)rows, (void)ordered, (void)x_begin, (void)x_end,
+        (void)draws, (void)stage_ms, (void)cancel;
     return Internal("RenderSolid is not implemented by this backend");
   }
   // ORs every voxel whose box a triangle touches (exact triangle/box overlap) into *surface.
   virtual Status RenderSurface(BitVolume* surface, const CancelToken& cancel) = 0;
   // Time of the last calls split into drawing and reading back (GL); CPU reports all as draw.
   virtual double TakeReadbackMs() { return 0.0; }
+  // What the backend keeps between jobs (buffers, targets, scratch volumes) so that the next
+  // job does not allocate and fault them in again, and a bound on it: Trim frees what would
+  // keep more than `keep_bytes` (the next job allocates it again).
+  virtual uint64_t KeptBytes() const { return 0; }
+  virtual void Trim(uint64_t keep_bytes) { (void)keep_bytes; }
 };
 
 }  // namespace voxel::gpu

@@ -1,6 +1,8 @@
 #include "gpu/voxelizer.h"
 
+#include <algorithm>
 #include <chrono>
+#include <string>
 
 #include <glm/common.hpp>
 
@@ -58,6 +60,24 @@ Voxelizer::Voxelizer(std::unique_ptr<SliceBackend> backend)
     : backend_(std::move(backend)), workspace_(std::make_unique<Workspace>()) {}
 Voxelizer::~Voxelizer() = default;
 
+namespace {
+uint64_t VolumeBytes(const BitVolume& v) { return uint64_t(v.word_count()) * sizeof(uint64_t); }
+}  // namespace
+
+uint64_t Voxelizer::KeptBytes() const {
+  uint64_t bytes = VolumeBytes(workspace_->exits) + VolumeBytes(workspace_->entries);
+  for (const AxisVotes& v : workspace_->votes)
+    bytes += VolumeBytes(v.solid) + VolumeBytes(v.leak) + VolumeBytes(v.full) + VolumeBytes(v.half);
+  return bytes + backend_->KeptBytes();
+}
+
+void Voxelizer::TrimKept(uint64_t keep_bytes) {
+  if (KeptBytes() <= keep_bytes) return;
+  const uint64_t backend = backend_->KeptBytes();
+  if (KeptBytes() - backend > keep_bytes / 2) *workspace_ = Workspace();
+  backend_->Trim(keep_bytes - std::min(keep_bytes, KeptBytes() - backend_->KeptBytes()));
+}
+
 StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,
                                              const VoxelizeOptions& options,
                                              const CancelToken& cancel) const {
@@ -77,11 +97,12 @@ StatusOr<VoxelizeStats> Voxelizer::VoxelizeSlabs(const Mesh& mesh, const Grid& g
 
 namespace {
 
-// Hands the x slabs of `volume` (of dims `d`; null: all empty) to the sink in order, counting
-// their voxels.
-Status EmitSlabs(const BitVolume* volume, glm::uvec3 d, const SlabSink& sink, uint64_t* solid) {
+// Hands the x slabs [x_begin, x_end) of `volume` (of dims `d`; null: all empty) to the sink in
+// order, counting their voxels.
+Status EmitSlabs(const BitVolume* volume, glm::uvec3 d, uint32_t x_begin, uint32_t x_end,
+                 const SlabSink& sink, uint64_t* solid) {
   BitVolume slab(glm::uvec3(1, d.y, d.z));
-  for (uint32_t x = 0; x < d.x; ++x) {
+  for (uint32_t x = x_begin; x < x_end; ++x) {
     if (volume != nullptr) {
       std::copy(volume->Row(x, 0), volume->Row(x, 0) + size_t(d.z) * volume->row_words(), slab.data());
       *solid += slab.Count();
@@ -109,6 +130,14 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
   };
   const SlabSink* slabs = given_slabs != nullptr ? &started_sink : nullptr;
   stats.backend = backend_->Name();
+  // The slabs made: [x_begin, x_end) of the caller's grid.
+  const uint32_t x_begin = std::min(options.x_begin, grid.dims.x);
+  const uint32_t x_end = std::min(options.x_end, grid.dims.x);
+  if (x_begin >= x_end)
+    return InvalidArgument("x range [" + std::to_string(options.x_begin) + ", " +
+                           std::to_string(options.x_end) + ") holds no slab of a grid " +
+                           std::to_string(grid.dims.x) + " slabs long");
+  const bool whole_range = x_begin == 0 && x_end == grid.dims.x;
 
   PrepOptions prep_options;
   prep_options.grouping = GroupingFor(options);
@@ -133,7 +162,7 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
   stats.stage_ms["prep"] = MsSince(start);
   if (job_grid.VoxelCount() == 0) {  // no triangle reaches the grid
     if (slabs != nullptr) {
-      RETURN_IF_ERROR(EmitSlabs(nullptr, full_grid.dims, *slabs, &stats.solid_voxels));
+      RETURN_IF_ERROR(EmitSlabs(nullptr, full_grid.dims, x_begin, x_end, *slabs, &stats.solid_voxels));
     } else {
       *volume_out = BitVolume(full_grid.dims);
     }
@@ -141,6 +170,11 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
     return stats;
   }
   RETURN_IF_ERROR(backend_->Begin(prepared, job_grid, plan));
+  // `prepared` and `plan` die with this call: the backend forgets them on every way out.
+  struct EndJob {
+    SliceBackend* backend;
+    ~EndJob() { backend->End(); }
+  } end_job{backend_.get()};
   // A whole-solid backend writes a solid job straight into the caller's volume, or slab by slab
   // into the slab sink; otherwise the window's volume is made, then placed or handed on.
   const bool in_place = backend_->RendersWholeSolid() && options.mode == Mode::kSolid;
@@ -151,7 +185,7 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
   // Streamed: the window's rows arrive in order; each full slab is assembled, empty slabs
   // outside the window are handed on as they are passed.
   BitVolume slab(glm::uvec3(1, full_grid.dims.y, full_grid.dims.z));
-  uint32_t slabs_done = 0;
+  uint32_t slabs_done = x_begin;
   Status slab_status;
   auto emit_empty_until = [&](uint32_t x) {
     for (; slabs_done < x && slab_status.ok(); ++slabs_done) {
@@ -192,7 +226,12 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
     if (backend_->RendersWholeSolid()) {
       std::array<bool, 3> drawn{false, false, false};
       for (int axis : axes) drawn[axis] = true;
+      // The range in the window's slabs (the sweep still counts the X crossings before it).
+      const uint32_t lo = window.lo.x;
+      const uint32_t window_begin = std::clamp(x_begin, lo, window.hi.x) - lo;
+      const uint32_t window_end = std::clamp(x_end, lo, window.hi.x) - lo;
       const Status rendered = backend_->RenderSolid(drawn, leak_aware, row_sink, streamed,
+                                                    window_begin, window_end,
                                                     &stats.passes, &stats.stage_ms, cancel);
       // The sink's error stopped the job, whatever the sweep saw after it (e.g. the
       // cancellation the sink's caller then made).
@@ -250,11 +289,16 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
     result.volume = BitVolume(full_grid.dims);
     result.volume.OrAt(cropped_volume, window.lo);
   }
+  if (!whole_range && !streamed) {  // made whole (or in place but not swept to a range)
+    for (uint32_t x = 0; x < full_grid.dims.x; ++x)
+      if (x < x_begin || x >= x_end)
+        std::fill_n(result.volume.Row(x, 0), size_t(full_grid.dims.z) * result.volume.row_words(), 0);
+  }
   if (streamed) {
-    emit_empty_until(full_grid.dims.x);
+    emit_empty_until(x_end);
     RETURN_IF_ERROR(slab_status);
   } else if (slabs != nullptr) {
-    RETURN_IF_ERROR(EmitSlabs(&result.volume, full_grid.dims, *slabs, &stats.solid_voxels));
+    RETURN_IF_ERROR(EmitSlabs(&result.volume, full_grid.dims, x_begin, x_end, *slabs, &stats.solid_voxels));
   } else {
     stats.solid_voxels = result.volume.Count();
     *volume_out = std::move(result.volume);

@@ -43,6 +43,11 @@ struct VoxelizeOptions {
   // the rest empty; false runs on the whole grid (the same voxels inside the mesh's box; beyond
   // it open parts' parity can reach the grid's end under the plain vote and single axes).
   bool crop_to_mesh = true;
+  // Only the x slabs [x_begin, x_end) of the grid are made (x_end clamped to the grid): the
+  // sink of VoxelizeSlabs gets those slabs alone, with their grid x, and Voxelize's volume is
+  // empty outside them. Their voxels are those of the whole job (a range of a split job).
+  uint32_t x_begin = 0;
+  uint32_t x_end = UINT32_MAX;
 };
 
 // Cancellation and deadline for one job; checked between passes and bit ranges.
@@ -82,12 +87,16 @@ inline uint64_t JobVolumeBytes(const Grid& grid) {
   return (grid.VoxelCount() + 7) / 8 * kMaxVolumesPerJob;
 }
 
+// What a worker's engine keeps between jobs at most when it runs in a server (TrimKept).
+inline constexpr uint64_t kWorkerKeptBytes = uint64_t(256) << 20;
+
 struct VoxelizeResult {
   BitVolume volume;
   VoxelizeStats stats;
 };
 
-// Takes a job's volume one x slab at a time, x = 0, 1, ... in order: slab x of the grid as a
+// Takes a job's volume one x slab at a time, x = x_begin, ... in order (0, 1, ... unless the
+// options ask for a range): slab x of the grid as a
 // BitVolume of dims (1, ny, nz), valid during the call only. An error stops the job.
 using SlabSink = std::function<Status(uint32_t x, const BitVolume& slab)>;
 // Called once, just before the first slab, with the job's stats as known then: triangles,
@@ -119,6 +128,11 @@ class Voxelizer {
                                         const SlabSink& sink,
                                         const SlabStart& start = nullptr) const;
   SliceBackend& backend() const { return *backend_; }
+
+  // What this engine keeps between jobs (its pass-by-pass volumes and the backend's buffers),
+  // and Trim to at most `keep_bytes` of it: a server counts workers' kept memory in its budget.
+  uint64_t KeptBytes() const;
+  void TrimKept(uint64_t keep_bytes);
 
  private:
   struct Workspace;

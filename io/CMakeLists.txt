@@ -16,6 +16,7 @@ add_library(voxel_io STATIC
   raw_writer.cc
   volume_formats.cc
   vdb_writer.cc
+  volume_stream_writer.cc
   vox_writer.cc
 )
 target_link_libraries(voxel_io PUBLIC voxel_common voxel_draco_codec PRIVATE PNG::PNG assimp::assimp

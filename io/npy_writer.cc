@@ -85,21 +85,6 @@ NpyVolumeBytes::NpyVolumeBytes(const BitVolume& volume)
       slab_bytes_(size_t(dims_.y) * dims_.z),
       slab_(slab_bytes_) {}
 
-void NpyVolumeBytes::FillSlab(uint32_t x) {
-  // Rows run along y for each z; in C order of (x, y, z) z is fastest, so each slab is scattered
-  // from the rows' set bits into a zeroed buffer.
-  std::fill(slab_.begin(), slab_.end(), 0);
-  for (uint32_t z = 0; z < dims_.z; ++z) {
-    const uint64_t* row = volume_.Row(x, z);
-    for (size_t w = 0; w < volume_.row_words(); ++w)
-      for (uint64_t bits = row[w]; bits != 0; bits &= bits - 1) {
-        const size_t y = w * 64 + size_t(std::countr_zero(bits));
-        slab_[y * dims_.z + z] = 1;
-      }
-  }
-  filled_slab_ = x;
-}
-
 size_t NpyVolumeBytes::Read(uint8_t* out, size_t capacity) {
   size_t done = 0;
   while (done < capacity && position_ < size()) {
@@ -113,7 +98,10 @@ size_t NpyVolumeBytes::Read(uint8_t* out, size_t capacity) {
     const uint64_t data_at = position_ - header_.size();
     const uint32_t x = uint32_t(data_at / slab_bytes_);
     const size_t offset = size_t(data_at % slab_bytes_);
-    if (filled_slab_ != int64_t(x)) FillSlab(x);
+    if (filled_slab_ != int64_t(x)) {
+      SlabSamples(volume_, x, slab_.data());
+      filled_slab_ = x;
+    }
     const size_t n = std::min(capacity - done, slab_bytes_ - offset);
     std::memcpy(out + done, slab_.data() + offset, n);
     done += n;
@@ -129,13 +117,17 @@ std::string NpyFloat64Array(const std::vector<double>& values, const std::vector
   return file;
 }
 
+StatusOr<NpyStreamWriter> NpyStreamWriter::Create(const std::string& path, const Grid& grid) {
+  RETURN_IF_ERROR(CheckWritableGrid("npy", path, grid));
+  const glm::uvec3 d = grid.dims;
+  ASSIGN_OR_RETURN(SampleStreamWriter samples,
+                   SampleStreamWriter::Create("npy " + path, path, d, NpyHeader("|u1", {d.x, d.y, d.z})));
+  return NpyStreamWriter(std::move(samples));
+}
+
 Status WriteNpy(const std::string& path, const BitVolume& volume, const Grid& grid) {
   RETURN_IF_ERROR(CheckWritableVolume("npy", path, volume, grid));
-  ASSIGN_OR_RETURN(AtomicFile file, AtomicFile::Create(path));
-  NpyVolumeBytes bytes(volume);
-  std::vector<uint8_t> buffer(size_t(1) << 20);
-  for (size_t n; (n = bytes.Read(buffer.data(), buffer.size())) > 0;) file.Write(buffer.data(), n);
-  return file.Commit();
+  return WriteSlabs(volume, NpyStreamWriter::Create(path, grid));
 }
 
 Status WriteNpz(const std::string& path, const BitVolume& volume, const Grid& grid) {

@@ -5,11 +5,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/bit_volume.h"
 #include "common/grid.h"
 #include "common/status.h"
+#include "io/volume_stream_writer.h"
 
 namespace voxel::io {
 
@@ -18,6 +20,20 @@ namespace voxel::io {
 // Written atomically, one x slab of ny * nz bytes in memory at a time. Errors: those of
 // CheckWritableVolume (volume_formats.h) and AtomicFile, naming the path.
 Status WriteNpy(const std::string& path, const BitVolume& volume, const Grid& grid);
+
+// The same file a slab at a time (the data is in slab order already), holding one slab's bytes:
+// the contract of VolumeStreamWriter (volume_stream_writer.h). Create's errors: those of
+// CheckWritableGrid and AtomicFile.
+class NpyStreamWriter {
+ public:
+  static StatusOr<NpyStreamWriter> Create(const std::string& path, const Grid& grid);
+  Status AddSlab(const BitVolume& slab) { return samples_.AddSlab(slab); }
+  Status Finish() { return samples_.Finish(); }
+
+ private:
+  explicit NpyStreamWriter(SampleStreamWriter samples) : samples_(std::move(samples)) {}
+  SampleStreamWriter samples_;
+};
 
 // Writes an .npz archive (zip, deflate-compressed like np.savez_compressed's, at level 1) with three
 // arrays: "volume" as in WriteNpy, "origin" (float64, shape (3,): the min corner of voxel
@@ -38,8 +54,6 @@ class NpyVolumeBytes {
   size_t Read(uint8_t* out, size_t capacity);
 
  private:
-  void FillSlab(uint32_t x);
-
   const BitVolume& volume_;
   glm::uvec3 dims_;
   std::string header_;

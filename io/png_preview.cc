@@ -7,10 +7,13 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <memory>
+#include <utility>
 #include <vector>
 
 #include "io/atomic_file.h"
 #include "io/volume_formats.h"
+#include "io/volume_stream_writer.h"
 
 namespace voxel::io {
 namespace {
@@ -21,16 +24,24 @@ constexpr uint32_t kMinPanel = 256;
 constexpr uint32_t kNoHit = std::numeric_limits<uint32_t>::max();
 
 // Depth of the first solid voxel along each ray (kNoHit if none), in image order: row 0 on top.
+// Pooled as it is filled: with k > 1 each pixel covers a k x k block of rays and keeps the
+// nearest hit among them.
 struct Panel {
-  uint32_t width = 0, height = 0;
-  uint32_t depth_range = 1;  // voxels along the ray, for shading
+  uint32_t width = 0, height = 0;  // pooled
+  uint32_t depth_range = 1;        // voxels along the ray, for shading
   bool slice = false;
+  uint32_t pool = 1;
   std::vector<uint32_t> depth;
 
-  Panel(uint32_t w, uint32_t h, uint32_t range, bool is_slice)
-      : width(w), height(h), depth_range(range), slice(is_slice), depth(size_t(w) * h, kNoHit) {}
-  uint32_t& at(uint32_t col, uint32_t row) { return depth[size_t(row) * width + col]; }
+  Panel(uint32_t rays_wide, uint32_t rays_high, uint32_t range, bool is_slice, uint32_t k)
+      : width((rays_wide + k - 1) / k), height((rays_high + k - 1) / k), depth_range(range),
+        slice(is_slice), pool(k), depth(size_t(width) * height, kNoHit) {}
   uint32_t at(uint32_t col, uint32_t row) const { return depth[size_t(row) * width + col]; }
+  // Ray (col, row) meets its first solid voxel at `d`.
+  void Hit(uint32_t col, uint32_t row, uint32_t d) {
+    uint32_t& o = depth[size_t(row / pool) * width + col / pool];
+    o = std::min(o, d);
+  }
 };
 
 // Calls fn(y) for each set bit of `row` (a volume row: bits along y).
@@ -41,79 +52,28 @@ void ForEachBit(const uint64_t* row, size_t words, Fn fn) {
       fn(uint32_t(w * 64 + size_t(std::countr_zero(bits))));
 }
 
-// The "covered" mask records rays already hit, so each pixel is written once however deep
-// the volume is.
-Panel Front(const BitVolume& v) {
-  const glm::uvec3 d = v.dims();
-  Panel p(d.x, d.y, d.z, false);
-  std::vector<uint64_t> covered(v.row_words());
-  for (uint32_t x = 0; x < d.x; ++x) {
-    std::fill(covered.begin(), covered.end(), 0);
-    for (uint32_t z = d.z; z-- > 0;) {
-      const uint64_t* row = v.Row(x, z);
-      for (size_t w = 0; w < covered.size(); ++w) {
-        const uint64_t fresh = row[w] & ~covered[w];
-        covered[w] |= row[w];
-        ForEachBit(&fresh, 1,
-                   [&](uint32_t b) { p.at(x, d.y - 1 - uint32_t(w * 64 + b)) = d.z - 1 - z; });
-      }
-    }
+struct Layout {
+  uint32_t scale = 1, pool = 1;
+};
+
+// The sizes of png_preview.h: scale up small volumes, pool large ones.
+Layout LayoutFor(glm::uvec3 d) {
+  const uint32_t longest = std::max({d.x, d.y, d.z});
+  const uint64_t extent =
+      std::max(uint64_t(d.x) + std::max(d.x, d.z), uint64_t(d.y) + std::max(d.y, d.z));
+  const uint32_t room = kMaxSide - kGap;
+  Layout layout;
+  if (extent <= room) {
+    layout.scale = std::clamp<uint32_t>((kMinPanel + longest - 1) / longest, 1, uint32_t(room / extent));
+  } else {
+    auto pooled = [](uint32_t n, uint32_t k) { return uint64_t((n + k - 1) / k); };
+    uint32_t& pool = layout.pool;
+    pool = uint32_t((extent + room - 1) / room);
+    while (pooled(d.x, pool) + std::max(pooled(d.x, pool), pooled(d.z, pool)) > room ||
+           pooled(d.y, pool) + std::max(pooled(d.y, pool), pooled(d.z, pool)) > room)
+      ++pool;
   }
-  return p;
-}
-
-Panel Side(const BitVolume& v) {
-  const glm::uvec3 d = v.dims();
-  Panel p(d.z, d.y, d.x, false);
-  std::vector<uint64_t> covered(v.row_words());
-  for (uint32_t z = 0; z < d.z; ++z) {
-    std::fill(covered.begin(), covered.end(), 0);
-    for (uint32_t x = 0; x < d.x; ++x) {
-      const uint64_t* row = v.Row(x, z);
-      for (size_t w = 0; w < covered.size(); ++w) {
-        const uint64_t fresh = row[w] & ~covered[w];
-        covered[w] |= row[w];
-        ForEachBit(&fresh, 1, [&](uint32_t b) { p.at(z, d.y - 1 - uint32_t(w * 64 + b)) = x; });
-      }
-    }
-  }
-  return p;
-}
-
-Panel Top(const BitVolume& v) {
-  const glm::uvec3 d = v.dims();
-  Panel p(d.x, d.z, d.y, false);
-  for (uint32_t x = 0; x < d.x; ++x)
-    for (uint32_t z = 0; z < d.z; ++z) {
-      const uint64_t* row = v.Row(x, z);
-      for (size_t w = v.row_words(); w-- > 0;)
-        if (row[w] != 0) {
-          const uint32_t y_max = uint32_t(w * 64 + 63 - size_t(std::countl_zero(row[w])));
-          p.at(x, z) = d.y - 1 - y_max;
-          break;
-        }
-    }
-  return p;
-}
-
-Panel Slice(const BitVolume& v) {
-  const glm::uvec3 d = v.dims();
-  Panel p(d.x, d.y, 1, true);
-  for (uint32_t x = 0; x < d.x; ++x)
-    ForEachBit(v.Row(x, d.z / 2), v.row_words(), [&](uint32_t y) { p.at(x, d.y - 1 - y) = 0; });
-  return p;
-}
-
-// Each output pixel keeps the nearest hit of its k x k block.
-Panel Pool(const Panel& in, uint32_t k) {
-  if (k == 1) return in;
-  Panel out((in.width + k - 1) / k, (in.height + k - 1) / k, in.depth_range, in.slice);
-  for (uint32_t row = 0; row < in.height; ++row)
-    for (uint32_t col = 0; col < in.width; ++col) {
-      uint32_t& o = out.at(col / k, row / k);
-      o = std::min(o, in.at(col, row));
-    }
-  return out;
+  return layout;
 }
 
 void Paint(const Panel& p, uint32_t scale, uint32_t left, uint32_t top, uint32_t image_width,
@@ -154,38 +114,89 @@ Status EncodePng(AtomicFile& file, const std::string& path, uint32_t width, uint
 
 }  // namespace
 
+struct PngPreviewStreamWriter::State {
+  State(AtomicFile f, const std::string& p, glm::uvec3 d, Layout l)
+      : file(std::move(f)), path(p), order("png " + p, d), layout(l),
+        front(d.x, d.y, d.z, false, l.pool), side(d.z, d.y, d.x, false, l.pool),
+        top(d.x, d.z, d.y, false, l.pool), slice(d.x, d.y, 1, true, l.pool),
+        row_words((size_t(d.y) + 63) / 64), front_covered(row_words),
+        side_covered(size_t(d.z) * row_words) {}
+  AtomicFile file;
+  std::string path;
+  SlabOrder order;
+  Layout layout;
+  Panel front, side, top, slice;
+  size_t row_words;
+  // Rays already hit, so that each pixel takes its first hit only: along z in this slab
+  // (front), along x in the slabs so far (side: one row of y bits per z).
+  std::vector<uint64_t> front_covered, side_covered;
+};
+
+PngPreviewStreamWriter::PngPreviewStreamWriter(std::unique_ptr<State> state) : state_(std::move(state)) {}
+PngPreviewStreamWriter::PngPreviewStreamWriter(PngPreviewStreamWriter&&) noexcept = default;
+PngPreviewStreamWriter& PngPreviewStreamWriter::operator=(PngPreviewStreamWriter&&) noexcept = default;
+PngPreviewStreamWriter::~PngPreviewStreamWriter() = default;
+
+StatusOr<PngPreviewStreamWriter> PngPreviewStreamWriter::Create(const std::string& path,
+                                                                const Grid& grid) {
+  RETURN_IF_ERROR(CheckWritableGrid("png", path, grid));
+  ASSIGN_OR_RETURN(AtomicFile file, AtomicFile::Create(path));
+  return PngPreviewStreamWriter(
+      std::make_unique<State>(std::move(file), path, grid.dims, LayoutFor(grid.dims)));
+}
+
+Status PngPreviewStreamWriter::AddSlab(const BitVolume& slab) {
+  State& s = *state_;
+  RETURN_IF_ERROR(s.order.Next(slab));
+  const uint32_t x = s.order.next_x() - 1;
+  const glm::uvec3 d = s.order.dims();
+  std::fill(s.front_covered.begin(), s.front_covered.end(), 0);
+  // Front wants the largest solid z first, so z runs down.
+  for (uint32_t z = d.z; z-- > 0;) {
+    const uint64_t* row = slab.Row(0, z);
+    uint64_t* side_covered = &s.side_covered[size_t(z) * s.row_words];
+    for (size_t w = 0; w < s.row_words; ++w) {
+      const uint64_t front_fresh = row[w] & ~s.front_covered[w];
+      s.front_covered[w] |= row[w];
+      ForEachBit(&front_fresh, 1, [&](uint32_t b) {
+        s.front.Hit(x, d.y - 1 - uint32_t(w * 64 + b), d.z - 1 - z);
+      });
+      // Slabs come in increasing x: a ray along x first hit here is hit nearest to -x.
+      const uint64_t side_fresh = row[w] & ~side_covered[w];
+      side_covered[w] |= row[w];
+      ForEachBit(&side_fresh, 1, [&](uint32_t b) { s.side.Hit(z, d.y - 1 - uint32_t(w * 64 + b), x); });
+    }
+    for (size_t w = s.row_words; w-- > 0;)
+      if (row[w] != 0) {
+        const uint32_t y_max = uint32_t(w * 64 + 63 - size_t(std::countl_zero(row[w])));
+        s.top.Hit(x, z, d.y - 1 - y_max);
+        break;
+      }
+  }
+  ForEachBit(slab.Row(0, d.z / 2), s.row_words, [&](uint32_t y) { s.slice.Hit(x, d.y - 1 - y, 0); });
+  return Status::Ok();
+}
+
+Status PngPreviewStreamWriter::Finish() {
+  State& s = *state_;
+  RETURN_IF_ERROR(s.order.Done());
+  const uint32_t scale = s.layout.scale;
+  const uint32_t col0 = std::max(s.front.width, s.top.width) * scale;
+  const uint32_t row0 = std::max(s.front.height, s.side.height) * scale;
+  const uint32_t width = col0 + kGap + std::max(s.side.width, s.slice.width) * scale;
+  const uint32_t height = row0 + kGap + std::max(s.top.height, s.slice.height) * scale;
+  std::vector<uint8_t> rgb(size_t(width) * height * 3, 255);
+  Paint(s.front, scale, 0, 0, width, rgb);
+  Paint(s.side, scale, col0 + kGap, 0, width, rgb);
+  Paint(s.top, scale, 0, row0 + kGap, width, rgb);
+  Paint(s.slice, scale, col0 + kGap, row0 + kGap, width, rgb);
+  RETURN_IF_ERROR(EncodePng(s.file, s.path, width, height, rgb.data()));
+  return s.file.Commit();
+}
+
 Status WritePngPreview(const std::string& path, const BitVolume& volume, const Grid& grid) {
   RETURN_IF_ERROR(CheckWritableVolume("png", path, volume, grid));
-  const glm::uvec3 d = grid.dims;
-  const uint32_t longest = std::max({d.x, d.y, d.z});
-  const uint64_t extent =
-      std::max(uint64_t(d.x) + std::max(d.x, d.z), uint64_t(d.y) + std::max(d.y, d.z));
-  const uint32_t room = kMaxSide - kGap;
-  uint32_t scale = 1, pool = 1;
-  if (extent <= room) {
-    scale = std::clamp<uint32_t>((kMinPanel + longest - 1) / longest, 1, uint32_t(room / extent));
-  } else {
-    auto pooled = [](uint32_t n, uint32_t k) { return uint64_t((n + k - 1) / k); };
-    pool = uint32_t((extent + room - 1) / room);
-    while (pooled(d.x, pool) + std::max(pooled(d.x, pool), pooled(d.z, pool)) > room ||
-           pooled(d.y, pool) + std::max(pooled(d.y, pool), pooled(d.z, pool)) > room)
-      ++pool;
-  }
-  const Panel front = Pool(Front(volume), pool), side = Pool(Side(volume), pool);
-  const Panel top = Pool(Top(volume), pool), slice = Pool(Slice(volume), pool);
-  const uint32_t col0 = std::max(front.width, top.width) * scale;
-  const uint32_t row0 = std::max(front.height, side.height) * scale;
-  const uint32_t width = col0 + kGap + std::max(side.width, slice.width) * scale;
-  const uint32_t height = row0 + kGap + std::max(top.height, slice.height) * scale;
-  std::vector<uint8_t> rgb(size_t(width) * height * 3, 255);
-  Paint(front, scale, 0, 0, width, rgb);
-  Paint(side, scale, col0 + kGap, 0, width, rgb);
-  Paint(top, scale, 0, row0 + kGap, width, rgb);
-  Paint(slice, scale, col0 + kGap, row0 + kGap, width, rgb);
-
-  ASSIGN_OR_RETURN(AtomicFile file, AtomicFile::Create(path));
-  RETURN_IF_ERROR(EncodePng(file, path, width, height, rgb.data()));
-  return file.Commit();
+  return WriteSlabs(volume, PngPreviewStreamWriter::Create(path, grid));
 }
 
 }  // namespace voxel::io

@@ -2,6 +2,7 @@
 // nothing reads it back into voxels.
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include "common/bit_volume.h"
@@ -30,6 +31,27 @@ namespace voxel::io {
 // Written atomically. Errors: those of CheckWritableVolume (volume_formats.h) and AtomicFile;
 // INTERNAL if libpng fails.
 Status WritePngPreview(const std::string& path, const BitVolume& volume, const Grid& grid);
+
+// The same image made a slab at a time: the panels are projections kept as the slabs arrive
+// (each pooled as it is filled; a "covered" mask of nz * ny bits for the side view), painted and
+// encoded at Finish. Holds the panels' depths (4 bytes a pixel before scaling), never the
+// volume; the contract of VolumeStreamWriter (volume_stream_writer.h). Create's errors: those of
+// CheckWritableGrid and AtomicFile; Finish's: those of WritePngPreview.
+class PngPreviewStreamWriter {
+ public:
+  static StatusOr<PngPreviewStreamWriter> Create(const std::string& path, const Grid& grid);
+  PngPreviewStreamWriter(PngPreviewStreamWriter&&) noexcept;
+  PngPreviewStreamWriter& operator=(PngPreviewStreamWriter&&) noexcept;
+  ~PngPreviewStreamWriter();
+
+  Status AddSlab(const BitVolume& slab);
+  Status Finish();
+
+ private:
+  struct State;
+  explicit PngPreviewStreamWriter(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+};
 
 inline constexpr unsigned char kPreviewEmptyRgb[3] = {24, 24, 32};
 inline constexpr unsigned char kPreviewSliceRgb[3] = {240, 240, 240};

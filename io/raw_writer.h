@@ -20,8 +20,8 @@ namespace voxel::io {
 // Errors: those of CheckWritableVolume (volume_formats.h) and AtomicFile, naming the path.
 Status WriteRaw(const std::string& path, const BitVolume& volume, const Grid& grid);
 
-// The byte stream of WriteRaw (and of NRRD's data, which has the same layout), appended to
-// `file` one z slice at a time, so that memory stays at nx * ny bytes.
+// The byte stream of WriteRaw, appended to `file` one z slice at a time, so that memory stays
+// at nx * ny bytes. (x fastest needs the whole volume; NRRD's data is in slab order instead.)
 void WriteXFastestSamples(const BitVolume& volume, AtomicFile& file);
 
 }  // namespace voxel::io

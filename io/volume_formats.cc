@@ -3,6 +3,7 @@
 #include <array>
 #include <cctype>
 #include <cmath>
+#include <utility>
 
 #include "io/binvox_writer.h"
 #include "io/npy_writer.h"
@@ -51,6 +52,25 @@ std::string Dims(glm::uvec3 d) {
   return std::to_string(d.x) + "x" + std::to_string(d.y) + "x" + std::to_string(d.z);
 }
 
+// A format's stream writer (a value type with Create, AddSlab, Finish) behind the interface.
+template <typename Writer>
+class StreamWriterOf final : public VolumeStreamWriter {
+ public:
+  explicit StreamWriterOf(Writer writer) : writer_(std::move(writer)) {}
+  Status AddSlab(const BitVolume& slab) override { return writer_.AddSlab(slab); }
+  Status Finish() override { return writer_.Finish(); }
+
+ private:
+  Writer writer_;
+};
+
+template <typename Writer>
+StatusOr<std::unique_ptr<VolumeStreamWriter>> Wrap(StatusOr<Writer> created) {
+  if (!created.ok()) return created.status();
+  return std::unique_ptr<VolumeStreamWriter>(
+      std::make_unique<StreamWriterOf<Writer>>(std::move(created).value()));
+}
+
 }  // namespace
 
 StatusOr<VolumeFormat> ParseVolumeFormat(std::string_view name) {
@@ -95,12 +115,36 @@ Status WriteVolume(const std::string& path, VolumeFormat format, const BitVolume
   return Internal("WriteVolume: unknown format");
 }
 
+bool FormatStreams(VolumeFormat format) {
+  return format == VolumeFormat::kBinvox || format == VolumeFormat::kNrrd ||
+         format == VolumeFormat::kNpy || format == VolumeFormat::kPng;
+}
+
+StatusOr<std::unique_ptr<VolumeStreamWriter>> CreateStreamWriter(const std::string& path,
+                                                                 VolumeFormat format,
+                                                                 const Grid& grid,
+                                                                 const VolumeMetadata&) {
+  switch (format) {
+    case VolumeFormat::kBinvox: return Wrap(BinvoxStreamWriter::Create(path, grid));
+    case VolumeFormat::kNrrd: return Wrap(NrrdStreamWriter::Create(path, grid));
+    case VolumeFormat::kNpy: return Wrap(NpyStreamWriter::Create(path, grid));
+    case VolumeFormat::kPng: return Wrap(PngPreviewStreamWriter::Create(path, grid));
+    default: break;
+  }
+  return InvalidArgument(std::string(FormatName(format)) + " " + path +
+                         ": this format is written from the whole volume, not slab by slab");
+}
+
 Status CheckWritableVolume(std::string_view format, const std::string& path,
                            const BitVolume& volume, const Grid& grid) {
-  const std::string at = std::string(format) + " " + path + ": ";
   if (volume.dims() != grid.dims)
-    return InvalidArgument(at + "volume dims " + Dims(volume.dims()) + " differ from grid dims " +
-                           Dims(grid.dims));
+    return InvalidArgument(std::string(format) + " " + path + ": volume dims " +
+                           Dims(volume.dims()) + " differ from grid dims " + Dims(grid.dims));
+  return CheckWritableGrid(format, path, grid);
+}
+
+Status CheckWritableGrid(std::string_view format, const std::string& path, const Grid& grid) {
+  const std::string at = std::string(format) + " " + path + ": ";
   if (grid.dims.x == 0 || grid.dims.y == 0 || grid.dims.z == 0)
     return InvalidArgument(at + "the grid is empty (" + Dims(grid.dims) + ")");
   if (!(grid.voxel_size > 0.0) || !std::isfinite(grid.voxel_size))

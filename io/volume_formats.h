@@ -4,6 +4,7 @@
 // file only dispatches.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -11,6 +12,7 @@
 #include "common/grid.h"
 #include "common/status.h"
 #include "io/volume_metadata.h"
+#include "io/volume_stream_writer.h"
 
 namespace voxel::io {
 
@@ -37,10 +39,24 @@ Status WriteVolume(const std::string& path, VolumeFormat format, const BitVolume
 // Whether `format` writes a separate surface volume when WriteVolume is given one.
 bool FormatTakesSurface(VolumeFormat format);
 
+// Whether `format` can be written a slab at a time without the volume (binvox, nrrd, npy, png;
+// not raw (x fastest), vox (256^3 models), vdb or npz).
+bool FormatStreams(VolumeFormat format);
+// A stream writer (volume_stream_writer.h) for `path` in `format`: the same file WriteVolume
+// writes for the same voxels. Errors: those of the format's Create (e.g. binvox's non-cubic
+// grid), and INVALID_ARGUMENT for a format that does not stream. `metadata` goes into the
+// formats that carry it; none of the streaming ones does yet.
+StatusOr<std::unique_ptr<VolumeStreamWriter>> CreateStreamWriter(const std::string& path,
+                                                                 VolumeFormat format,
+                                                                 const Grid& grid,
+                                                                 const VolumeMetadata& metadata = {});
+
 // The checks every writer makes first, so they agree: volume dims equal grid dims, no axis is
 // zero, the voxel size is positive and finite, the origin is finite. INVALID_ARGUMENT naming
 // `format` and `path` otherwise.
 Status CheckWritableVolume(std::string_view format, const std::string& path,
                            const BitVolume& volume, const Grid& grid);
+// The same checks without a volume, for a stream writer's Create.
+Status CheckWritableGrid(std::string_view format, const std::string& path, const Grid& grid);
 
 }  // namespace voxel::io

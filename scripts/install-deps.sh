@@ -20,6 +20,8 @@ if [ "${1:-}" != --build-only ]; then
     podman runc debootstrap        # deploy/container-test.sh
     openssl                        # certificates for the TLS tests
     python3-numpy python3-openvdb  # independent readers of the .npy/.npz/.vdb outputs
+    teem-apps                      # unu: an independent reader of the .nrrd output
+    util-linux                     # prlimit: the server under a low open-file limit
     procps                         # pkill: the soak test's clean-up
   )
   # Any kubectl renders the manifests; Debian's would clash with one installed otherwise

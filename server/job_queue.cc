@@ -44,7 +44,8 @@ StatusOr<std::shared_ptr<JobQueue::Ticket>> JobQueue::Admit(uint64_t estimated_b
                                                            bool* retry_later) {
   std::lock_guard<std::mutex> lock(mutex_);
   const size_t capacity = limits_.queue_capacity + limits_.workers;
-  const bool over_budget = estimated_bytes > limits_.memory_budget_bytes;
+  const uint64_t budget = limits_.memory_budget_bytes - limits_.kept_bytes;
+  const bool over_budget = estimated_bytes > budget;
   if (retry_later != nullptr) *retry_later = !over_budget;
   if (queued_ + running_ >= capacity)
     return ResourceExhausted("queue full: " + std::to_string(queued_) + " queued and " +
@@ -54,12 +55,13 @@ StatusOr<std::shared_ptr<JobQueue::Ticket>> JobQueue::Admit(uint64_t estimated_b
     return ResourceExhausted("memory budget: the job needs about " +
                              std::to_string(estimated_bytes >> 20) +
                              " MiB, more than the server's memory_budget_bytes (" +
-                             std::to_string(limits_.memory_budget_bytes >> 20) +
-                             " MiB); use a coarser grid");
-  if (estimated_bytes > limits_.memory_budget_bytes - reserved_)
+                             std::to_string(limits_.memory_budget_bytes >> 20) + " MiB, " +
+                             std::to_string(limits_.kept_bytes >> 20) +
+                             " MiB of it kept by the workers between jobs); use a coarser grid");
+  if (estimated_bytes > budget - reserved_)
     return ResourceExhausted("memory budget: the job needs about " +
                              std::to_string(estimated_bytes >> 20) + " MiB and only " +
-                             std::to_string((limits_.memory_budget_bytes - reserved_) >> 20) +
+                             std::to_string((budget - reserved_) >> 20) +
                              " MiB are free now; retry later");
   ++queued_;
   reserved_ += estimated_bytes;
@@ -80,7 +82,8 @@ bool JobQueue::UploadHold::GrowTo(uint64_t total) {
   if (total <= bytes_) return true;
   std::lock_guard<std::mutex> lock(queue_->mutex_);
   const uint64_t more = total - bytes_;
-  if (more > queue_->limits_.memory_budget_bytes - queue_->reserved_) return false;
+  const AdmissionLimits& limits = queue_->limits_;
+  if (more > limits.memory_budget_bytes - limits.kept_bytes - queue_->reserved_) return false;
   queue_->reserved_ += more;
   bytes_ = total;
   return true;

@@ -12,6 +12,7 @@
 // outlive its tickets.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -29,6 +30,9 @@ struct AdmissionLimits {
   size_t queue_capacity = 16;
   size_t workers = 1;
   uint64_t memory_budget_bytes = uint64_t(8) << 30;
+  // Of the budget, what the workers keep between jobs (gpu::Voxelizer::TrimKept's bound, for
+  // all of them): set aside for good, jobs and uploads share the rest. At most the budget.
+  uint64_t kept_bytes = 0;
 };
 
 // The memory a job is expected to need while admitted: what the engine holds at its peak
@@ -83,7 +87,7 @@ class JobQueue {
     uint64_t bytes_ = 0;
   };
 
-  explicit JobQueue(const AdmissionLimits& limits) : limits_(limits) {}
+  explicit JobQueue(const AdmissionLimits& limits) : limits_(WithKeptInBudget(limits)) {}
   JobQueue(const JobQueue&) = delete;
   JobQueue& operator=(const JobQueue&) = delete;
 
@@ -101,6 +105,10 @@ class JobQueue {
   const AdmissionLimits& limits() const { return limits_; }
 
  private:
+  static AdmissionLimits WithKeptInBudget(AdmissionLimits limits) {
+    limits.kept_bytes = std::min(limits.kept_bytes, limits.memory_budget_bytes);
+    return limits;
+  }
   const AdmissionLimits limits_;
   mutable std::mutex mutex_;
   size_t queued_ = 0;        // guarded by mutex_

@@ -4,6 +4,7 @@
 // config file).
 #include <pthread.h>
 #include <signal.h>
+#include <sys/resource.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -34,6 +35,21 @@ voxel::Status WritePortFile(const std::string& path, int port) {
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
     return voxel::Unavailable("cannot rename " + tmp + " to " + path);
   return voxel::Status::Ok();
+}
+
+// gRPC's accept loop does not recover once accept4 fails with EMFILE (grpc/grpc#20418): the
+// listener stays dead after the sockets close. Every connection is a descriptor, so the soft
+// limit (often 1024) is raised to the hard one before anything listens.
+void RaiseOpenFileLimit() {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_NOFILE, &limit) != 0) return;
+  const rlim_t before = limit.rlim_cur;
+  if (limit.rlim_cur < limit.rlim_max) {
+    limit.rlim_cur = limit.rlim_max;
+    if (setrlimit(RLIMIT_NOFILE, &limit) != 0) limit.rlim_cur = before;
+  }
+  spdlog::info("open file limit {} (soft limit was {})", static_cast<unsigned long long>(limit.rlim_cur),
+               static_cast<unsigned long long>(before));
 }
 
 }  // namespace
@@ -75,6 +91,7 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
+  RaiseOpenFileLimit();
   voxel::StatusOr<std::unique_ptr<voxel::server::Server>> server =
       voxel::server::Server::Start(config);
   if (!server.ok()) {

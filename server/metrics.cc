@@ -1,6 +1,7 @@
 #include "server/metrics.h"
 
 #include <exception>
+#include <map>
 #include <vector>
 
 #include <prometheus/collectable.h>
@@ -69,10 +70,40 @@ class ServerMetrics::Snapshot : public prometheus::Collectable {
     m.counter.value = double(pool_->rebuilds());
     rebuilds.metric.push_back(m);
     out.push_back(rebuilds);
+    AddWorkerFamilies(&out);
     return out;
   }
 
  private:
+  // Workers per device and each worker's jobs, labelled with its device: the backend's name
+  // ("gl: <GL_RENDERER> [egl device N]" or "cpu"), "unavailable" while it has none.
+  void AddWorkerFamilies(std::vector<prometheus::MetricFamily>* out) const {
+    prometheus::MetricFamily workers =
+        Family("voxelizer_workers", "Workers by device.", prometheus::MetricType::Gauge);
+    prometheus::MetricFamily jobs =
+        Family("voxelizer_worker_jobs_total", "Jobs each worker has taken from the queue.",
+               prometheus::MetricType::Counter);
+    std::map<std::string, int> per_device;
+    const std::vector<gpu::ContextPool::WorkerInfo> infos = pool_->WorkerInfos();
+    for (size_t i = 0; i < infos.size(); ++i) {
+      const std::string& renderer = infos[i].renderer;
+      const std::string device = renderer.rfind("unavailable", 0) == 0 ? "unavailable" : renderer;
+      ++per_device[device];
+      prometheus::ClientMetric m;
+      m.label = {{"device", device}, {"worker", std::to_string(i)}};
+      m.counter.value = double(infos[i].jobs);
+      jobs.metric.push_back(m);
+    }
+    for (const auto& [device, n] : per_device) {
+      prometheus::ClientMetric m;
+      m.label = {{"device", device}};
+      m.gauge.value = double(n);
+      workers.metric.push_back(m);
+    }
+    out->push_back(workers);
+    out->push_back(jobs);
+  }
+
   const std::vector<std::pair<std::string, const OutcomeCounters*>> outcomes_;  // by method
   const JobQueue* queue_;
   const gpu::ContextPool* pool_;

@@ -1,6 +1,7 @@
 // Prometheus metrics, served as text on --metrics-listen (prometheus-cpp, Debian's
-// prometheus-cpp-dev). Counts the server already keeps (outcomes, queue, context rebuilds) are
-// read at scrape time; latencies and voxels are recorded as calls end.
+// prometheus-cpp-dev). Counts the server already keeps (outcomes, queue, context rebuilds,
+// workers per device and each worker's jobs) are read at scrape time; latencies and voxels are
+// recorded as calls end.
 #pragma once
 
 #include <cstdint>

@@ -74,7 +74,10 @@ void RunOnPool(gpu::ContextPool& pool, PoolJob job, PoolJobDone done) {
     }
     // Returned to the pool too: UNAVAILABLE tells it the context is suspect.
     Status status = result->status();
+    const uint64_t keep = job.worker_kept_bytes;
     completion->Answer(std::move(*result));
+    // After the answer: freeing large buffers takes time the client need not wait for.
+    voxelizer.TrimKept(keep);
     return status;
   };
   completion.reset();  // the pool's copy alone decides when an unrun job is answered

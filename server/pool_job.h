@@ -40,6 +40,8 @@ struct PoolJob {
   // The volume goes to these on the worker, slab by slab (gpu::Voxelizer::VoxelizeSlabs).
   gpu::SlabStart start;
   gpu::SlabSink sink;  // never null
+  // After the job the worker keeps at most this for the next one (counted in the budget).
+  uint64_t worker_kept_bytes = 0;
 };
 
 // A job whose backend fails UNAVAILABLE makes the pool rebuild that worker's context; the job

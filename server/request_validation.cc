@@ -84,12 +84,30 @@ StatusOr<ValidatedOptions> ValidateOptions(const RequestOptions& in, const Reque
   out.grid.cubic = in.cubic;
   out.grid.max_dim = limits.max_resolution;
   out.grid.max_voxels = limits.max_voxels;
+  if (in.x_end != 0 && in.x_end <= in.x_begin)
+    return InvalidArgument("options.x_end: the range [" + std::to_string(in.x_begin) + ", " +
+                           std::to_string(in.x_end) + ") is empty; x_end must be above x_begin "
+                           "(or 0 for the grid's end)");
+  out.engine.x_begin = in.x_begin;
+  out.engine.x_end = in.x_end == 0 ? UINT32_MAX : in.x_end;
   return out;
 }
 
 StatusOr<Grid> FitRequestGrid(const Box3& mesh_bounds, const ValidatedOptions& options) {
   StatusOr<Grid> grid = FitGrid(mesh_bounds, options.grid);
-  if (grid.ok()) return grid;
+  if (grid.ok()) {
+    const uint32_t nx = grid->dims.x;
+    const uint32_t x_begin = options.engine.x_begin, x_end = options.engine.x_end;
+    const std::string dims = std::to_string(nx) + "x" + std::to_string(grid->dims.y) + "x" +
+                             std::to_string(grid->dims.z);
+    if (x_end != UINT32_MAX && x_end > nx)
+      return InvalidArgument("options.x_end: " + std::to_string(x_end) + " is past the grid's " +
+                             std::to_string(nx) + " x slabs (grid " + dims + ")");
+    if (x_begin >= nx)
+      return InvalidArgument("options.x_begin: " + std::to_string(x_begin) + " is past the grid's " +
+                             std::to_string(nx) + " x slabs (grid " + dims + ")");
+    return grid;
+  }
   const std::string& message = grid.status().message();
   for (const char* option : {"resolution:", "voxel_size:", "bounds:"})
     if (message.rfind(option, 0) == 0)

@@ -29,6 +29,8 @@ struct RequestOptions {
   bool disable_batching = false;
   bool cubic = false;
   std::string label;
+  uint32_t x_begin = 0;
+  uint32_t x_end = 0;  // 0: the grid's end
 };
 
 struct RequestLimits {
@@ -48,12 +50,14 @@ constexpr size_t kMaxLabelBytes = 256;
 // INVALID_ARGUMENT naming the field ("options.resolution: ...") for: neither or both of
 // resolution and voxel_size, resolution over max_resolution, a non-positive or non-finite
 // voxel_size, bounds that are non-finite or not min < max on every axis, padding over
-// max_resolution, an unknown enum value, a label over kMaxLabelBytes.
+// max_resolution, an unknown enum value, a label over kMaxLabelBytes, an x range that is
+// empty (x_end set and not above x_begin).
 StatusOr<ValidatedOptions> ValidateOptions(const RequestOptions& options,
                                            const RequestLimits& limits);
 
 // FitGrid with the validated options, its messages prefixed "options." where they name an
-// option. INVALID_ARGUMENT or RESOURCE_EXHAUSTED (grid over max_voxels) as FitGrid says.
+// option. INVALID_ARGUMENT or RESOURCE_EXHAUSTED (grid over max_voxels) as FitGrid says, and
+// INVALID_ARGUMENT for an x range that reaches past the fitted grid's nx slabs.
 StatusOr<Grid> FitRequestGrid(const Box3& mesh_bounds, const ValidatedOptions& options);
 
 }  // namespace voxel::server

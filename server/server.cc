@@ -46,6 +46,11 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   admission.queue_capacity = config.queue_capacity;
   admission.workers = config.workers;
   admission.memory_budget_bytes = config.memory_budget_bytes;
+  // What each worker may keep between jobs (warm buffers), set aside from the budget: up to
+  // kWorkerKeptBytes each, and never more than a quarter of the budget over all workers.
+  const uint64_t kept_per_worker =
+      std::min(gpu::kWorkerKeptBytes, config.memory_budget_bytes / (4 * std::max<size_t>(1, config.workers)));
+  admission.kept_bytes = kept_per_worker * config.workers;
   server->queue_ = std::make_unique<JobQueue>(admission);
   server->uploads_ = std::make_unique<UploadWatchdog>(config.upload_idle_timeout);
   server->decoders_ = std::make_unique<DecodeExecutor>(config.decode_threads, config.decode_queue);
@@ -64,6 +69,7 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   state.stream_limits.buffer_bytes = config.reply_buffer_bytes;
   state.stream_limits.stall_timeout = config.reply_stall_timeout;
   state.max_call_time = config.max_call_time;
+  state.worker_kept_bytes = kept_per_worker;
   // The sweep's model only where every worker runs our own CPU backend with its sweep.
   const std::vector<std::string> renderers = server->pool_->Renderers();
   state.engine_memory.sweep =

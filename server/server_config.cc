@@ -283,10 +283,16 @@ Flags::Flags(ServerConfig* config) : config_(config) {
                     : c.backend.kind == gpu::BackendKind::kCpu ? "cpu"
                                                                : "auto");
   app_.add_option("--egl-device", c.backend.egl_device,
-                  "auto | hardware | software | an eglQueryDevicesEXT index")
+                  "auto | hardware | software | an eglQueryDevicesEXT index | all\n"
+                  "(workers round-robin over the hardware devices) | a list 0,2")
       ->type_name("D")
-      ->check(Check([](const std::string& v) { return !v.empty(); },
-                    "must be auto, hardware, software or an index"))
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            const Status parsed = gpu::ParseEglDeviceChoice(v).status();
+            const std::string& why = parsed.message();  // "egl_device: ..."
+            return parsed.ok() ? std::string() : why.substr(why.find(": ") + 2);
+          },
+          ""))
       ->default_str(c.backend.egl_device);
   app_.add_option("--cpu-threads", c.backend.cpu_threads,
                   "CPU backend threads per worker; 0 = all cores")

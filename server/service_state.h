@@ -25,6 +25,7 @@ struct ServiceState {
   uint64_t max_upload_bytes = 0;
   SlabStreamLimits stream_limits;  // reply messages, buffer and stall bound (slab_stream.h)
   std::chrono::milliseconds max_call_time{std::chrono::hours(1)};  // --max-call-ms
+  uint64_t worker_kept_bytes = 0;  // a worker trims what it keeps to this after each job
   gpu::EngineMemory engine_memory;  // which memory model admission applies (gpu/job_memory.h)
   gpu::ContextPool* pool = nullptr;
   JobQueue* queue = nullptr;

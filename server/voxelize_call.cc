@@ -1,10 +1,12 @@
 #include "server/voxelize_call.h"
 
 #include <algorithm>
+#include <optional>
 #include <utility>
 
 #include <spdlog/spdlog.h>
 
+#include "io/draco_header.h"
 #include "rpc/grpc_status.h"
 #include "server/mesh_decoding.h"
 #include "server/pool_job.h"
@@ -14,6 +16,14 @@ namespace voxel::server {
 namespace {
 
 namespace v1 = ::voxelizer::v1;
+
+// What decoding a mesh of these counts holds at its peak: Draco's decoder (draco_decoder peaks
+// at 313 MB on tests/data/grid_bomb.drc, 4.5M faces and 2.25M vertices: ~70 bytes a face) and
+// our copy of the mesh (12 bytes a face and a vertex), with a third more for margin.
+uint64_t DecodeBytes(const io::DracoMeshCounts& counts) {
+  return counts.faces * 96 + counts.vertices * 48;
+}
+
 using Clock = std::chrono::steady_clock;
 
 constexpr std::chrono::milliseconds kProgressInterval{250};
@@ -181,6 +191,26 @@ void VoxelizeCall::StartJob() {
   }
   label_ = options->label;
 
+  // The decode's own memory (Draco's buffers and the mesh it makes) is held in the budget with
+  // the upload before it runs, from the counts the header declares.
+  if (const std::optional<io::DracoMeshCounts> counts = io::PeekDracoMeshCounts(upload_)) {
+    const uint64_t decode_bytes = DecodeBytes(*counts);
+    if (!upload_hold_.GrowTo(upload_hold_.bytes() + decode_bytes)) {
+      const uint64_t budget = state_.queue->limits().memory_budget_bytes;
+      const Status refused = ResourceExhausted(
+          "memory budget: decoding this mesh (" + std::to_string(counts->faces) +
+          " triangles) needs about " + std::to_string(decode_bytes >> 20) + " MiB, more than " +
+          (decode_bytes > budget ? "the server's memory_budget_bytes (" + std::to_string(budget >> 20) +
+                                       " MiB); send a smaller mesh"
+                                 : std::string("is free now; retry later")));
+      if (decode_bytes > budget) {
+        FinishCall(refused);
+      } else {
+        FinishRetryLater(refused);
+      }
+      return;
+    }
+  }
   const Clock::time_point decode_start = Clock::now();
   StatusOr<Mesh> decoded = DecodeUploadedMesh(upload_, state_.mesh_limits);
   if (!decoded.ok()) {
@@ -219,6 +249,8 @@ void VoxelizeCall::StartJob() {
   }
   ticket_ = ticket.value();
   grid_ = grid.value();
+  x_begin_ = options->engine.x_begin;
+  x_end_ = std::min(options->engine.x_end, grid_.dims.x);
   std::string().swap(upload_);  // decoded: the bytes are no longer needed
 
   const Grid& g = grid_;
@@ -235,6 +267,7 @@ void VoxelizeCall::StartJob() {
   job.token = token_;
   job.ticket = ticket_;
   job.calls = state_.calls;
+  job.worker_kept_bytes = state_.worker_kept_bytes;
   job.start = [this](const gpu::VoxelizeStats& so_far) {
     return stream_->Start(HeaderFor(so_far));
   };
@@ -243,9 +276,9 @@ void VoxelizeCall::StartJob() {
     RETURN_IF_ERROR(stream_->AddSlab(x, slab));
     // Bounded rate: every kProgressInterval and at the last slab.
     const Clock::time_point now = Clock::now();
-    if (x + 1 == grid_.dims.x || now - last_progress_ >= kProgressInterval) {
+    if (x + 1 == x_end_ || now - last_progress_ >= kProgressInterval) {
       last_progress_ = now;
-      return stream_->Progress(ProgressOf("voxelizing", double(x + 1) / grid_.dims.x));
+      return stream_->Progress(ProgressOf("voxelizing", double(x + 1 - x_begin_) / (x_end_ - x_begin_)));
     }
     return Status::Ok();
   };
@@ -276,6 +309,8 @@ v1::VolumeHeader VoxelizeCall::HeaderFor(const gpu::VoxelizeStats& stats) const 
   header.mutable_origin()->set_y(grid_.origin.y);
   header.mutable_origin()->set_z(grid_.origin.z);
   header.set_voxel_size(grid_.voxel_size);
+  header.set_x_begin(x_begin_);
+  header.set_x_end(x_end_);
   return header;
 }
 

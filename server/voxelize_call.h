@@ -96,6 +96,7 @@ class VoxelizeCall final
 
   // Job and stream.
   Grid grid_;
+  uint32_t x_begin_ = 0, x_end_ = 0;  // the slabs the reply holds
   std::shared_ptr<JobQueue::Ticket> ticket_;  // memory stays reserved while streaming
   std::map<std::string, double> stage_ms_;  // upload and decode; the worker's go with the stream
   const std::unique_ptr<SlabStream> stream_;

@@ -1,18 +1,14 @@
 #include "server/wire_options.h"
 
+#include "rpc/wire_bounds.h"
+
 namespace voxel::server {
 
 RequestOptions FromWireOptions(const voxelizer::v1::VoxelizeOptions& in) {
   RequestOptions out;
   out.resolution = in.resolution();
   out.voxel_size = in.voxel_size();
-  if (in.has_bounds()) {
-    Box3 box;
-    box.min = {in.bounds().min().x(), in.bounds().min().y(), in.bounds().min().z()};
-    box.max = {in.bounds().max().x(), in.bounds().max().y(), in.bounds().max().z()};
-    box.empty = false;
-    out.bounds = box;
-  }
+  if (in.has_bounds()) out.bounds = rpc::BoundsFromWire(in.bounds());
   out.padding = in.padding();
   out.mode = int(in.mode());
   out.method = int(in.method());
@@ -21,6 +17,8 @@ RequestOptions FromWireOptions(const voxelizer::v1::VoxelizeOptions& in) {
   out.disable_batching = in.disable_batching();
   out.cubic = in.cubic();
   out.label = in.label();
+  out.x_begin = in.x_begin();
+  out.x_end = in.x_end();
   return out;
 }
 

@@ -36,6 +36,14 @@ target_link_libraries(gpu_tests PRIVATE voxel_engine voxel_io voxel_test_shapes 
 target_compile_definitions(gpu_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")
 gtest_discover_tests(gpu_tests DISCOVERY_TIMEOUT 60)
 
+# The generalized winding number evaluator (gpu/winding), fast against exact; label tsan: its
+# concurrency test.
+add_executable(winding_tests gpu/winding/fast_winding_number_test.cc)
+target_link_libraries(winding_tests PRIVATE voxel_winding voxel_io voxel_test_shapes GTest::gtest_main)
+target_compile_definitions(winding_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
+                           VOXEL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(winding_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tsan)
+
 # File formats in and out, without the client.
 add_executable(io_tests
   io/assimp_loading_test.cc
@@ -73,6 +81,7 @@ gtest_discover_tests(client_tests DISCOVERY_TIMEOUT 60)
 add_executable(gl_tests
   gpu/context_pool_gl_test.cc
   gpu/gl/egl_display_gl_test.cc
+  gpu/gl/gl_errors_gl_test.cc
   gpu/gl/gl_vs_cpu_gl_test.cc
 )
 target_link_libraries(gl_tests PRIVATE voxel_engine voxel_io voxel_test_shapes GTest::gtest_main)
@@ -105,6 +114,7 @@ add_executable(server_tests
   server/bearer_tokens_test.cc
   server/decompression_bomb_test.cc
   server/drain_test.cc
+  server/egl_devices_gl_test.cc
   server/fault_injection_test.cc
   server/metrics_test.cc
   server/job_queue_test.cc
@@ -118,6 +128,7 @@ add_executable(server_tests
   server/upload_limits_test.cc
   server/slab_chunker_test.cc
   server/slab_stream_test.cc
+  server/split_job_test.cc
   server/voxelize_service_test.cc
 )
 # draco::draco directly: the tests encode their meshes (and point clouds) themselves.
@@ -134,6 +145,18 @@ add_test(NAME CliServerEndToEnd
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_server_e2e_test.sh ${CMAKE_BINARY_DIR}
                  ${CMAKE_SOURCE_DIR}/tests/data)
 set_tests_properties(CliServerEndToEnd PROPERTIES TIMEOUT 120)
+
+# The server's raised open-file limit, with more idle connections than the soft limit it got.
+add_test(NAME ServerFdLimitEndToEnd
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/fd_limit_e2e_test.sh ${CMAKE_BINARY_DIR}
+                 ${CMAKE_SOURCE_DIR}/tests/data)
+set_tests_properties(ServerFdLimitEndToEnd PROPERTIES TIMEOUT 120)
+
+# One job split into x ranges over two real server processes, retried ranges included.
+add_test(NAME CliSplitEndToEnd
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_split_e2e_test.sh ${CMAKE_BINARY_DIR}
+                 ${CMAKE_SOURCE_DIR}/tests/data)
+set_tests_properties(CliSplitEndToEnd PROPERTIES TIMEOUT 180)
 
 # The command line's batch mode, formats and retries against a real server process.
 add_test(NAME CliBatchEndToEnd
@@ -159,6 +182,23 @@ find_program(SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
 add_test(NAME DeployManifests
          COMMAND ${SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_manifests.py ${CMAKE_SOURCE_DIR}
                  $<TARGET_FILE:voxelizer-server> $<TARGET_FILE:voxelize-load>)
+
+# scripts/gpu-check.sh in its quick form on llvmpipe (a GPU host runs it in full, see
+# docs/deploy.md): it passes and writes its report as JSON. Without --software, on a machine with
+# no NVIDIA EGL device, it stops at once, non-zero, saying so (skipped where there is one).
+add_test(NAME GpuCheckSoftwareQuick
+         COMMAND bash -c [=[bash "$0" --software --quick --no-build --build "$1" --out "$1/gpu-check" &&
+                            "$2" -c 'import json, sys; r = json.load(open(sys.argv[1])); assert r["ok"], r' \
+                              "$1/gpu-check/gpu-check.json"]=]
+                 ${CMAKE_SOURCE_DIR}/scripts/gpu-check.sh ${CMAKE_BINARY_DIR} ${SYSTEM_PYTHON3})
+set_tests_properties(GpuCheckSoftwareQuick PROPERTIES TIMEOUT 120)
+add_test(NAME GpuCheckWithoutNvidiaStopsEarly
+         COMMAND bash -c [=["$1/bench/engine_bench" --list-devices --json | grep -q '"nvidia":true' && exit 77
+                            out=$(bash "$0" --no-build --build "$1" --out "$1/gpu-check-no-nvidia" 2>&1)
+                            rc=$?; echo "$out"
+                            [ $rc != 0 ] && grep -q "no NVIDIA EGL device" <<< "$out"]=]
+                 ${CMAKE_SOURCE_DIR}/scripts/gpu-check.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(GpuCheckWithoutNvidiaStopsEarly PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77)
 
 # .npy, .npz and .vdb from the CLI read back by numpy and OpenVDB's own Python module.
 add_test(NAME NumpyAndVdbReadBack

@@ -1,5 +1,6 @@
 #include "client/cli/cli_options.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <limits>
 
@@ -51,8 +52,15 @@ void DefineFlags(CLI::App& app, CliOptions& o) {
   AddText(app, "--server", [&o](const std::string& target) { o.server = target; }, kNeedTarget,
           "send each job to a voxelizer-server, in gRPC target syntax:\n"
           "localhost:50051, or dns:///voxelizer:50051 to spread jobs round-robin\n"
-          "over every address the name resolves to")
+          "over every address the name resolves to; with --split, a list:\n"
+          "hostA:50051,hostB:50051")
       ->option_text("TARGET");
+  app.add_option("--split", o.split,
+                 "cut each job into N ranges of x slabs, sent in parallel to the\n"
+                 "--server targets in turn (a range that fails is retried on the next);\n"
+                 "the file is the same as unsplit (default 1: no split)")
+      ->option_text("N")
+      ->transform(UnsignedIn(1, 1024, "needs an integer in 1..1024"));
   app.add_flag_callback("--local", [&o] { o.server.clear(); },
                         "run the engine in this process (the default without --server)");
 
@@ -76,13 +84,15 @@ void DefineFlags(CLI::App& app, CliOptions& o) {
       "formats for --out-dir (default binvox):\n"
       "  binvox  binvox's format; the grid is made cubic (binvox has one size)\n"
       "  vox     MagicaVoxel; volumes over 256 become a scene of 256^3 models\n"
-      "  nrrd    NRRD uint8 0/1, with space origin and spacing\n"
+      "  nrrd    NRRD uint8 0/1, axes z y x (x slowest), space origin and spacing\n"
       "  raw     uint8 0/1, x fastest, plus OUT.json with dims, origin, size\n"
       "  png     preview: three silhouettes and the middle z slice\n"
       "  vdb     OpenVDB fog FloatGrid \"solid\" (1 = solid), placed in world units\n"
       "  npy     numpy uint8 0/1, shape (nx, ny, nz): array[x, y, z]\n"
       "  npz     numpy archive: volume as npy, origin and voxel_size; compressed\n"
-      "binvox is written as the voxels are made; the others once the volume is whole")
+      "binvox, nrrd, npy and png are written as the voxels are made, without\n"
+      "holding the volume, unless another format is asked for beside them:\n"
+      "then, like the others, once the volume is whole")
       ->option_text("F[,F...]")
       ->transform(CommaList(VolumeFormatName()));
   app.add_flag("--skip-existing", o.skip_existing, "leave inputs whose outputs all exist (resume a batch)");
@@ -209,6 +219,16 @@ std::optional<std::string> CheckCombination(CliOptions& o) {
     return std::nullopt;
   }
   if (o.inputs.empty()) return "an input mesh file or folder is required";
+  o.server_targets.clear();
+  for (size_t begin = 0; !o.server.empty() && begin <= o.server.size();) {
+    const size_t comma = std::min(o.server.find(',', begin), o.server.size());
+    if (comma == begin) return "--server: an empty target in '" + o.server + "'";
+    o.server_targets.push_back(o.server.substr(begin, comma - begin));
+    begin = comma + 1;
+  }
+  if (o.server_targets.size() > 1 && o.split == 1)
+    return "--server: a list of targets goes with --split N";
+  if (o.split > 1 && o.server.empty()) return "--split needs --server";
   if (o.outputs.empty() == o.out_dir.empty()) return "give -o OUT (one input) or --out-dir DIR";
   if (!o.outputs.empty()) {
     if (o.inputs.size() != 1) return "-o takes one input; use --out-dir for several";

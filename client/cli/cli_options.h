@@ -21,6 +21,8 @@ struct CliOptions {
   std::vector<io::VolumeFormat> formats;   // --format (with --out-dir; default binvox)
   JobSettings job;
   std::string server;                  // gRPC target; empty: run in this process
+  std::vector<std::string> server_targets;  // --server's comma-separated targets
+  uint32_t split = 1;                  // --split: x ranges per job, over the targets
   ChannelSecurity security;            // for --server and --health
   std::chrono::milliseconds deadline{0};  // per attempt; 0: none
   int retries = 6;                     // further attempts after UNAVAILABLE / RESOURCE_EXHAUSTED

@@ -7,13 +7,14 @@
 #include <random>
 #include <thread>
 
+#include "client/lib/split_job.h"
 #include "client/lib/upload_encoding.h"
 #include "common/grid.h"
 #include "common/json_dump.h"
 #include "gpu/backend_factory.h"
 #include "gpu/option_names.h"
-#include "io/binvox_writer.h"
 #include "io/mesh_loading.h"
+#include "io/volume_formats.h"
 
 namespace voxel::client {
 
@@ -31,7 +32,7 @@ struct FileVoxelizer::Voxelized {
   std::string upload;  // remote: bytes and quantization
   std::vector<std::pair<std::string, double>> stage_ms;  // in the order they happened
   std::optional<BitVolume> surface;  // solid+surface mode, for formats that keep it apart (vdb)
-  bool written = false;  // the outputs were written while voxelizing (streamed binvox)
+  bool written = false;  // the outputs were written while voxelizing (streamed)
   double first_runs_ms = -1.0;  // remote: when the first slabs arrived, from the call's start
 };
 
@@ -59,12 +60,21 @@ void MakeParentFolder(const std::string& path) {
   if (!parent.empty()) std::filesystem::create_directories(parent, ec);
 }
 
-// binvox is written a slab at a time as the engine (or the server) makes them, without the
-// volume; the other formats need the whole volume (x fastest, or models of 256^3).
+// binvox, nrrd, npy and png are written a slab at a time as the engine (or the server) makes
+// them, without the volume; the others need the whole volume (raw is x fastest, vox is models
+// of 256^3, vdb and npz are built whole). One output that does not stream holds the volume.
 bool StreamsEveryOutput(const PlannedFile& file) {
   for (const PlannedOutput& output : file.outputs)
-    if (output.format != io::VolumeFormat::kBinvox) return false;
+    if (!io::FormatStreams(output.format)) return false;
   return !file.outputs.empty();
+}
+
+// What the files that carry metadata say; `groups` is known once the voxels are made (0 when a
+// stream writer starts before that).
+io::VolumeMetadata MetadataFor(const PlannedFile& file, const gpu::VoxelizeOptions& engine,
+                               uint32_t groups) {
+  return {file.input, gpu::ModeName(engine.mode), gpu::MethodName(engine.method),
+          gpu::VoteName(engine.vote), groups};
 }
 
 constexpr uint64_t kStreamedMaxVoxels = uint64_t(1) << 36;  // 4096^3
@@ -78,35 +88,36 @@ bool WantsSeparateSurface(const PlannedFile& file, const gpu::VoxelizeOptions& e
   return false;
 }
 
-// The binvox writers of one file's outputs, fed slab by slab; nothing is left on disk unless
+// The stream writers of one file's outputs, fed slab by slab; nothing is left on disk unless
 // Finish succeeds.
 class StreamedOutputs {
  public:
-  Status Start(const PlannedFile& file, const Grid& grid) {
+  Status Start(const PlannedFile& file, const Grid& grid, const io::VolumeMetadata& metadata) {
     writers_.clear();
     for (const PlannedOutput& output : file.outputs) {
       MakeParentFolder(output.path);
-      ASSIGN_OR_RETURN(io::BinvoxStreamWriter writer, io::BinvoxStreamWriter::Create(output.path, grid));
+      ASSIGN_OR_RETURN(std::unique_ptr<io::VolumeStreamWriter> writer,
+                       io::CreateStreamWriter(output.path, output.format, grid, metadata));
       writers_.push_back(std::move(writer));
     }
     return Status::Ok();
   }
   Status AddSlab(const BitVolume& slab) {
     const Clock::time_point t = Clock::now();
-    for (io::BinvoxStreamWriter& writer : writers_) RETURN_IF_ERROR(writer.AddSlab(slab));
+    for (const auto& writer : writers_) RETURN_IF_ERROR(writer->AddSlab(slab));
     write_ms_ += MsSince(t);
     return Status::Ok();
   }
   Status Finish() {
     const Clock::time_point t = Clock::now();
-    for (io::BinvoxStreamWriter& writer : writers_) RETURN_IF_ERROR(writer.Finish());
+    for (const auto& writer : writers_) RETURN_IF_ERROR(writer->Finish());
     write_ms_ += MsSince(t);
     return Status::Ok();
   }
   double write_ms() const { return write_ms_; }
 
  private:
-  std::vector<io::BinvoxStreamWriter> writers_;
+  std::vector<std::unique_ptr<io::VolumeStreamWriter>> writers_;
   double write_ms_ = 0.0;
 };
 
@@ -116,9 +127,9 @@ FileVoxelizer::FileVoxelizer(const CliOptions& options, const ClientCredentials&
                              unsigned workers)
     : options_(options), engines_(workers) {
   retry_.max_retries = options.retries;
-  if (!options.server.empty())
-    client_ = std::make_unique<VoxelizerClient>(MakeChannel(options.server, credentials),
-                                                ClientLimits{}, credentials.bearer_token);
+  for (const std::string& target : options.server_targets)
+    clients_.push_back(std::make_unique<VoxelizerClient>(MakeChannel(target, credentials),
+                                                         ClientLimits{}, credentials.bearer_token));
 }
 
 StatusOr<const gpu::Voxelizer*> FileVoxelizer::EngineFor(unsigned worker) {
@@ -149,7 +160,7 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunLocal(const PlannedFile& fi
   gpu::VoxelizeStats s;
   StreamedOutputs streamed;
   if (StreamsEveryOutput(file)) {
-    RETURN_IF_ERROR(streamed.Start(file, out.grid));
+    RETURN_IF_ERROR(streamed.Start(file, out.grid, MetadataFor(file, options_.job.engine, 0)));
     ASSIGN_OR_RETURN(s, engine->VoxelizeSlabs(mesh, out.grid, options_.job.engine, never,
                                               [&](uint32_t, const BitVolume& slab) {
                                                 return streamed.AddSlab(slab);
@@ -213,8 +224,76 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunRemote(const PlannedFile& f
   out.stage_ms.emplace_back("load", MsSince(t));
 
   const voxelizer::v1::VoxelizeOptions wire = ToWireOptions(options_.job, file.input);
-  std::mt19937_64 rng(std::random_device{}());
+  // A good reply (its crc32 checked): what to report, and the surface job a .vdb may need.
+  auto take = [&](RemoteResult r, const std::string& where, double write_ms) -> StatusOr<Voxelized> {
+    out.stage_ms.emplace_back("remote", MsSince(t));
+    out.grid = r.grid;
+    out.volume = std::move(r.volume);
+    if (out.written) out.stage_ms.emplace_back("write", write_ms);  // within remote
+    out.triangles = r.header.triangles();
+    out.dropped = r.header.dropped_triangles();
+    out.groups = r.header.groups();
+    out.passes = r.header.passes();
+    out.solid = r.summary.solid_voxels();
+    out.where = where;
+    out.first_runs_ms = r.first_runs_ms;
+    for (const auto& [name, ms] : r.summary.stage_ms()) out.stage_ms.emplace_back("server." + name, ms);
+    if (WantsSeparateSurface(file, options_.job.engine)) {
+      voxelizer::v1::VoxelizeOptions surface_wire = wire;
+      surface_wire.set_mode(voxelizer::v1::MODE_SURFACE);
+      CallDetails surface_details;
+      StatusOr<RemoteResult> surface = clients_[0]->Voxelize(bytes, surface_wire, options_.deadline,
+                                                             size_t(1) << 20, stage, &surface_details);
+      if (!surface.ok()) return surface.status();
+      if (surface->grid.dims != out.grid.dims)
+        return Internal("the surface job's grid differs from the solid job's");
+      out.surface = std::move(surface->volume);
+    }
+    return std::move(out);
+  };
   t = Clock::now();
+  if (options_.split > 1) {
+    // The ranges retry themselves (VoxelizeSplit), each on the next target.
+    std::vector<const VoxelizerClient*> clients;
+    for (const auto& c : clients_) clients.push_back(c.get());
+    SplitSettings settings;
+    settings.parts = options_.split;
+    settings.retries = options_.retries;
+    settings.deadline = options_.deadline;
+    const bool streams = StreamsEveryOutput(file);
+    StreamedOutputs streamed;
+    BitVolume volume;
+    SlabReceiver receiver;
+    receiver.start = [&](const Grid& grid, const voxelizer::v1::VolumeHeader&) -> Status {
+      if (streams) return streamed.Start(file, grid, MetadataFor(file, options_.job.engine, 0));
+      if (grid.VoxelCount() > ClientLimits{}.max_voxels)
+        return ResourceExhausted("grid " + std::to_string(grid.VoxelCount()) +
+                                 " voxels: too many to hold for this output format");
+      volume = BitVolume(grid.dims);
+      return Status::Ok();
+    };
+    receiver.slab = [&](uint32_t x, const BitVolume& slab) {
+      if (streams) return streamed.AddSlab(slab);
+      volume.OrAt(slab, glm::uvec3(x, 0, 0));
+      return Status::Ok();
+    };
+    stage("split", -1.0);
+    SplitReport report;
+    StatusOr<RemoteResult> result = VoxelizeSplit(clients, bytes, wire, receiver, settings, &report);
+    *attempts = 1 + int(report.retries);
+    if (!result.ok()) return result.status();
+    if (streams) {
+      RETURN_IF_ERROR(streamed.Finish());
+      out.written = true;
+    }
+    result->volume = std::move(volume);
+    return take(std::move(result).value(),
+                "split into " + std::to_string(report.parts) + " ranges over " +
+                    std::to_string(clients.size()) + " servers, " + std::to_string(report.retries) +
+                    " retried",
+                streamed.write_ms());
+  }
+  std::mt19937_64 rng(std::random_device{}());
   for (int retry = 0;; ++retry) {
     *attempts = retry + 1;
     CallDetails details;
@@ -223,10 +302,10 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunRemote(const PlannedFile& f
     if (StreamsEveryOutput(file)) {
       SlabReceiver receiver;
       receiver.start = [&](const Grid& grid, const voxelizer::v1::VolumeHeader&) {
-        return streamed.Start(file, grid);
+        return streamed.Start(file, grid, MetadataFor(file, options_.job.engine, 0));
       };
       receiver.slab = [&](uint32_t, const BitVolume& slab) { return streamed.AddSlab(slab); };
-      result = client_->VoxelizeStreamed(bytes, wire, receiver, options_.deadline, size_t(1) << 20,
+      result = clients_[0]->VoxelizeStreamed(bytes, wire, receiver, options_.deadline, size_t(1) << 20,
                                          stage, &details);
       // Checked against the summary by now: the files may become final.
       if (result.ok()) {
@@ -235,34 +314,11 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunRemote(const PlannedFile& f
         out.written = true;
       }
     } else {
-      result = client_->Voxelize(bytes, wire, options_.deadline, size_t(1) << 20, stage, &details);
+      result = clients_[0]->Voxelize(bytes, wire, options_.deadline, size_t(1) << 20, stage, &details);
     }
     if (result.ok()) {
-      out.stage_ms.emplace_back("remote", MsSince(t));
-      const RemoteResult& r = result.value();
-      out.grid = r.grid;
-      out.volume = std::move(result->volume);
-      if (out.written) out.stage_ms.emplace_back("write", streamed.write_ms());  // within remote
-      out.triangles = r.header.triangles();
-      out.dropped = r.header.dropped_triangles();
-      out.groups = r.header.groups();
-      out.passes = r.header.passes();
-      out.solid = r.summary.solid_voxels();
-      out.where = "server job " + r.header.job_id();
-      out.first_runs_ms = r.first_runs_ms;
-      for (const auto& [name, ms] : r.summary.stage_ms()) out.stage_ms.emplace_back("server." + name, ms);
-      if (WantsSeparateSurface(file, options_.job.engine)) {
-        voxelizer::v1::VoxelizeOptions surface_wire = wire;
-        surface_wire.set_mode(voxelizer::v1::MODE_SURFACE);
-        CallDetails surface_details;
-        StatusOr<RemoteResult> surface = client_->Voxelize(bytes, surface_wire, options_.deadline,
-                                                           size_t(1) << 20, stage, &surface_details);
-        if (!surface.ok()) return surface.status();
-        if (surface->grid.dims != out.grid.dims)
-          return Internal("the surface job's grid differs from the solid job's");
-        out.surface = std::move(surface->volume);
-      }
-      return out;
+      const std::string where = "server job " + result->header.job_id();
+      return take(std::move(result).value(), where, streamed.write_ms());
     }
     // RESOURCE_EXHAUSTED is worth retrying only when the server says so (a full queue, not a
     // grid over its limits); UNAVAILABLE always (restarting, draining, unreachable).
@@ -276,7 +332,7 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunRemote(const PlannedFile& f
     std::snprintf(text, sizeof text, "retry %d in %.1f s", retry + 1, double(pause.count()) / 1000.0);
     stage(text, -1.0);
     if (why.code() == StatusCode::kUnavailable) {
-      client_->PauseBeforeRetry(pause);
+      clients_[0]->PauseBeforeRetry(pause);
     } else {
       std::this_thread::sleep_for(pause);
     }
@@ -286,7 +342,7 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunRemote(const PlannedFile& f
 FileResult FileVoxelizer::Run(const PlannedFile& file, unsigned worker, const StageFn& stage) {
   FileResult result;
   const Clock::time_point start = Clock::now();
-  StatusOr<Voxelized> done = client_ ? RunRemote(file, stage, &result.attempts)
+  StatusOr<Voxelized> done = !clients_.empty() ? RunRemote(file, stage, &result.attempts)
                                      : RunLocal(file, worker, stage);
   if (result.attempts == 0) result.attempts = 1;
   if (!done.ok()) {
@@ -300,10 +356,7 @@ FileResult FileVoxelizer::Run(const PlannedFile& file, unsigned worker, const St
   if (!v.written) {
     stage("write", -1.0);
     const Clock::time_point t = Clock::now();
-    const gpu::VoxelizeOptions& engine = options_.job.engine;
-    const io::VolumeMetadata metadata = {file.input, gpu::ModeName(engine.mode),
-                                         gpu::MethodName(engine.method), gpu::VoteName(engine.vote),
-                                         v.groups};
+    const io::VolumeMetadata metadata = MetadataFor(file, options_.job.engine, v.groups);
     for (const PlannedOutput& output : file.outputs) {
       MakeParentFolder(output.path);
       result.status = io::WriteVolume(output.path, output.format, v.volume, v.grid, metadata,

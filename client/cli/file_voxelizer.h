@@ -44,7 +44,7 @@ class FileVoxelizer {
 
   const CliOptions& options_;
   RetryPolicy retry_;
-  std::unique_ptr<VoxelizerClient> client_;  // remote runs
+  std::vector<std::unique_ptr<VoxelizerClient>> clients_;  // remote runs: one per target
   std::mutex engines_mutex_;
   std::vector<std::unique_ptr<gpu::Voxelizer>> engines_;  // local runs, one per worker
 };

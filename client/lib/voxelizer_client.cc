@@ -58,6 +58,9 @@ class ReplyReader {
   }
 
   uint32_t nx() const { return result_.grid.dims.x; }  // 0 before the header
+  // The reply's slabs, [x_begin, x_end): valid once nx() > 0.
+  uint32_t x_begin() const { return result_.header.x_begin(); }
+  uint32_t x_end() const { return result_.header.x_end(); }
 
   void set_first_runs_ms(double ms) { result_.first_runs_ms = ms; }
 
@@ -100,6 +103,13 @@ class ReplyReader {
         !std::isfinite(origin.x) || !std::isfinite(origin.y) || !std::isfinite(origin.z)) {
       return Internal("header: voxel_size or origin is not a finite grid");
     }
+    // A server older than ranges sends no x_end: the whole grid.
+    const uint32_t x_begin = header.x_begin(), x_end = header.x_end() == 0 ? nx : header.x_end();
+    if (x_begin >= x_end || x_end > nx)
+      return Internal("header: " + Slabs(x_begin, x_end) + " is not a range of a grid " +
+                      Dims(nx, ny, nz));
+    header.set_x_end(x_end);
+    next_x_ = x_begin;
     result_.grid.dims = glm::uvec3(nx, ny, nz);
     result_.grid.origin = origin;
     result_.grid.voxel_size = header.voxel_size();
@@ -135,9 +145,9 @@ class ReplyReader {
 
   Status AddSummary(v1::VolumeSummary&& summary) {
     if (!have_header_) return Internal("reply: a summary before the header");
-    if (next_x_ != result_.grid.dims.x) {
-      return Internal("reply: the summary came after " + Slabs(0, next_x_) + " of " +
-                      std::to_string(result_.grid.dims.x));
+    if (next_x_ != result_.header.x_end()) {
+      return Internal("reply: the summary came after " + Slabs(result_.header.x_begin(), next_x_) +
+                      " of " + Slabs(result_.header.x_begin(), result_.header.x_end()));
     }
     result_.summary = std::move(summary);
     have_summary_ = true;
@@ -282,16 +292,23 @@ StatusOr<RemoteResult> VoxelizerClient::Call(std::string_view draco_bytes,
       break;
     }
     if (response.has_progress()) report(response.progress().stage(), response.progress().fraction());
-    if (response.has_runs() && response.runs().x_begin() == 0) {
+    if (response.has_runs() && response.runs().x_begin() == reader.x_begin()) {
       reader.set_first_runs_ms(std::chrono::duration<double, std::milli>(
                                    std::chrono::steady_clock::now() - call_start).count());
     }
     if (response.has_runs() && reader.nx() > 0)
-      report("download", double(response.runs().x_end()) / double(reader.nx()));
+      report("download", double(response.runs().x_end() - reader.x_begin()) /
+                             double(reader.x_end() - reader.x_begin()));
   }
   const grpc::Status status = stream->Finish();
   if (details != nullptr) *details = DetailsOf(context);
   if (!broken.ok()) return broken;
+  // Our service gives every CANCELLED a reason. A bare one that this client did not ask for is
+  // gRPC's own, for a stream that reached a server as it shut down (grpc::Server::Shutdown
+  // cancels them): the job never ran, and another replica, or this one restarted, can take it.
+  if (status.error_code() == grpc::StatusCode::CANCELLED &&
+      (status.error_message().empty() || status.error_message() == "CANCELLED"))
+    return Unavailable("the server cancelled the call without a reason (it was shutting down); retry");
   if (!status.ok()) return rpc::FromGrpcStatus(status);
   return std::move(reader).Finish();
 }

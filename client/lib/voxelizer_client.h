@@ -53,7 +53,8 @@ std::shared_ptr<grpc::Channel> MakeVoxelizerChannel(
     const std::string& tls_server_name = "");
 
 // Where VoxelizeStreamed hands the reply: `start` once, with the header's grid and the header,
-// then `slab` for x = 0, 1, ..., nx - 1 (dims (1, ny, nz), valid during the call). The summary's
+// then `slab` for x = x_begin, ..., x_end - 1 of the header (0 to nx - 1 unless the options
+// asked for a range; dims (1, ny, nz), valid during the call). The summary's
 // crc32 and solid count are checked only after the last slab, so whatever the slabs were
 // written to is final only when the call returns OK. An error from either cancels the call and
 // is what the call returns.
@@ -84,7 +85,9 @@ class VoxelizerClient {
 
   // One Voxelize call: the options, then `draco_bytes` in messages of at most `chunk_bytes`
   // (> 0), then reads the whole reply. `deadline` counts from the call; zero means none.
-  // Errors: the server's status mapped by rpc::FromGrpcStatus (code and message as sent);
+  // Errors: the server's status mapped by rpc::FromGrpcStatus (code and message as sent), but
+  // a CANCELLED without a reason that this client did not cause is UNAVAILABLE (gRPC cancels
+  // streams that reach a server as it shuts down: retryable);
   // DEADLINE_EXCEEDED when the deadline passes; RESOURCE_EXHAUSTED when the header's grid is
   // over `limits`; INTERNAL for a reply that breaks the protocol (runs before the header, slab
   // ranges out of order, overlapping or missing, bad runs, no summary) or that fails its check

@@ -97,6 +97,7 @@ Status CpuSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const 
 
 Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutput& out,
                                    uint32_t* draws, const CancelToken& cancel) {
+  if (mesh_ == nullptr) return FailedPrecondition("cpu backend: no job; call Begin first");
   RETURN_IF_ERROR(cancel.Check());
   const Pass& pass = plan_->passes[pass_index];
   const auto frame = AxisFrame(axis);
@@ -162,10 +163,11 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutp
 }
 
 Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, bool leak_aware,
-                                    const SolidRowSink& rows, bool ordered,
-                                    std::array<uint32_t, 3>* draws,
+                                    const SolidRowSink& rows, bool ordered, uint32_t x_begin,
+                                    uint32_t x_end, std::array<uint32_t, 3>* draws,
                                     std::map<std::string, double>* stage_ms,
                                     const CancelToken& cancel) {
+  if (mesh_ == nullptr) return FailedPrecondition("cpu backend: no job; call Begin first");
   SweepInput input;
   input.mesh = mesh_;
   input.plan = plan_;
@@ -174,16 +176,19 @@ Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, bool leak_a
   input.grid = grid_;
   input.threads = threads_;
   input.tie_sink = tie_sink_;
+  input.run_crossings = run_crossings_;
   SweepSpec spec;
   spec.axes = axes;
   spec.leak_aware = leak_aware;
   spec.ordered = ordered;
+  spec.x_begin = x_begin;
+  spec.x_end = x_end;
   // Counted before the sweep: a streaming caller reports them before the first row.
   for (int axis = 0; axis < 3; ++axis)
     if (axes[axis]) (*draws)[axis] += uint32_t(plan_->passes.size());
   SweepTimes times;
   const Status swept = SweepSolid(input, spec, cancel, sweep_workspace_.get(), rows, &times);
-  last_sweep_bytes_ = sweep_workspace_->bytes();
+  last_sweep_bytes_ = sweep_workspace_->peak_bytes();
   // Warm buffers make the next job's sweep faster, but a huge grid's are given back.
   sweep_workspace_->Trim(kKeptSweepBytes);
   RETURN_IF_ERROR(swept);
@@ -195,10 +200,21 @@ Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, bool leak_a
   return Status::Ok();
 }
 
+uint64_t CpuSliceBackend::KeptBytes() const {
+  return sweep_workspace_->bytes() + (diff_.word_count() + diff_entries_.word_count()) * sizeof(uint64_t);
+}
+
+void CpuSliceBackend::Trim(uint64_t keep_bytes) {
+  if (KeptBytes() <= keep_bytes) return;
+  const uint64_t scratch = (diff_.word_count() + diff_entries_.word_count()) * sizeof(uint64_t);
+  if (scratch > keep_bytes / 2) diff_ = diff_entries_ = BitVolume();
+  sweep_workspace_->Trim(keep_bytes - std::min(keep_bytes, KeptBytes() - sweep_workspace_->bytes()));
+}
+
 Status CpuSliceBackend::RenderSurface(BitVolume* surface, const CancelToken& cancel) {
+  if (mesh_ == nullptr) return FailedPrecondition("cpu backend: no job; call Begin first");
   RETURN_IF_ERROR(cancel.Check());
-  SurfaceVoxelsCpu(positions_, mesh_->triangles, threads_, surface, tie_sink_);
-  return Status::Ok();
+  return SurfaceVoxelsCpu(positions_, mesh_->triangles, threads_, surface, tie_sink_, cancel);
 }
 
 }  // namespace voxel::gpu

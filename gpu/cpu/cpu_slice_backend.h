@@ -30,25 +30,32 @@ class CpuSliceBackend final : public SliceBackend {
     return precision_ == CpuPrecision::kExact ? "cpu" : "cpu (gl-compatible)";
   }
   Status Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) override;
+  void End() override { mesh_ = nullptr, plan_ = nullptr; }
   Status RenderPass(int axis, uint32_t pass, const PassOutput& out, uint32_t* draws,
                     const CancelToken& cancel) override;
   Status RenderSurface(BitVolume* surface, const CancelToken& cancel) override;
   // The crossing sweep (crossing_sweep.h), unless turned off to drive RenderPass per pass.
   bool RendersWholeSolid() const override { return sweep_; }
   Status RenderSolid(const std::array<bool, 3>& axes, bool leak_aware, const SolidRowSink& rows,
-                     bool ordered, std::array<uint32_t, 3>* draws,
+                     bool ordered, uint32_t x_begin, uint32_t x_end, std::array<uint32_t, 3>* draws,
                      std::map<std::string, double>* stage_ms, const CancelToken& cancel) override;
   // false: the engine drives RenderPass pass by pass (the GL backend's path), for comparison.
   void set_sweep(bool sweep) { sweep_ = sweep; }
 
-  // The sweep buffers' bytes at the end of the last RenderSolid, before Trim (the job's peak
-  // of them), and the most kept between jobs.
+  uint64_t KeptBytes() const override;
+  void Trim(uint64_t keep_bytes) override;
+
+  // The most the sweep buffers held during the last RenderSolid, and the most kept between jobs
+  // by default (a caller's Trim may keep less).
   uint64_t last_sweep_bytes() const { return last_sweep_bytes_; }
   static constexpr uint64_t kKeptSweepBytes = uint64_t(256) << 20;
 
   // When set, voxels whose value hinges on a near-tie are ORed into *ties per axis render (a
   // depth near-tie marks its voxel, a coverage tie its whole column). For tests.
   void set_tie_sink(BitVolume* ties) { tie_sink_ = ties; }
+  // The Y and Z crossings a sweep holds at once (SweepInput::run_crossings). Tests shrink it to
+  // sweep small grids in many runs.
+  void set_run_crossings(uint64_t crossings) { run_crossings_ = crossings; }
 
  private:
   unsigned threads_;
@@ -61,6 +68,7 @@ class CpuSliceBackend final : public SliceBackend {
   BitVolume* tie_sink_ = nullptr;
   bool sweep_ = true;
   uint64_t last_sweep_bytes_ = 0;
+  uint64_t run_crossings_ = SweepInput().run_crossings;
   std::unique_ptr<SweepWorkspace> sweep_workspace_ = std::make_unique<SweepWorkspace>();
 };
 

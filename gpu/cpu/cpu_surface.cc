@@ -7,6 +7,7 @@
 
 #include "gpu/parallel_for.h"
 #include "gpu/cpu/triangle_box.h"
+#include "gpu/voxelizer.h"
 
 namespace voxel::gpu {
 namespace {
@@ -18,13 +19,19 @@ void SetVoxelAtomic(BitVolume* v, int x, int y, int z) {
 
 }  // namespace
 
-void SurfaceVoxelsCpu(const std::vector<glm::dvec3>& positions,
-                      const std::vector<glm::uvec3>& triangles, unsigned threads,
-                      BitVolume* surface, BitVolume* ties) {
+Status SurfaceVoxelsCpu(const std::vector<glm::dvec3>& positions,
+                        const std::vector<glm::uvec3>& triangles, unsigned threads,
+                        BitVolume* surface, BitVolume* ties, const CancelToken& cancel) {
   const glm::uvec3 dims = surface->dims();
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  std::atomic<bool> stopped{false};
   ParallelFor(triangles.size(), threads, [&](size_t b, size_t e) {
     for (size_t t = b; t < e; ++t) {
+      // A large triangle alone can cover many voxels: checked often, and cheaply.
+      if ((t & 255) == 0 && (stopped.load(std::memory_order_relaxed) || !cancel.Check().ok())) {
+        stopped = true;
+        return;
+      }
       const glm::uvec3 tri = triangles[t];
       const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
       glm::ivec3 lo, hi;
@@ -38,7 +45,11 @@ void SurfaceVoxelsCpu(const std::vector<glm::dvec3>& positions,
         if (lo[a] > hi[a]) outside = true;
       }
       if (outside) continue;
-      for (int x = lo.x; x <= hi.x; ++x)
+      for (int x = lo.x; x <= hi.x; ++x) {
+        if (((x - lo.x) & 63) == 63 && (stopped.load(std::memory_order_relaxed) || !cancel.Check().ok())) {
+          stopped = true;
+          return;
+        }
         for (int z = lo.z; z <= hi.z; ++z)
           for (int y = lo.y; y <= hi.y; ++y) {
             double margin = 0.0;
@@ -47,8 +58,10 @@ void SurfaceVoxelsCpu(const std::vector<glm::dvec3>& positions,
               SetVoxelAtomic(surface, x, y, z);
             if (ties && margin < 1e-5) SetVoxelAtomic(ties, x, y, z);
           }
+      }
     }
   });
+  return stopped ? cancel.Check() : Status::Ok();
 }
 
 }  // namespace voxel::gpu

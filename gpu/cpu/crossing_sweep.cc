@@ -11,6 +11,7 @@
 #include "common/huge_page_allocator.h"
 #include "gpu/cpu/column_raster.h"
 #include "gpu/grid_space.h"
+#include "gpu/job_memory.h"
 #include "gpu/parallel_for.h"
 #include "gpu/vote.h"
 #include "gpu/voxelizer.h"
@@ -49,32 +50,63 @@ struct KeyedCrossing {
 struct AxisCrossings {
   BigVector<uint32_t> offsets;  // per column key: its crossings are [offsets[c], offsets[c + 1])
   BigVector<Crossing> crossings;
-  std::vector<BigVector<KeyedCrossing>> parts;  // per thread, before sorting by column
 };
+
+using KeyedParts = std::vector<BigVector<KeyedCrossing>>;  // per thread, before sorting by column
 
 struct JobTables {
   std::vector<uint32_t> group_of_triangle;
   std::vector<uint32_t> pass_of_group;
 };
 
-// Rasterizes every group's triangles along `axis` and sorts the crossings by column.
-void CollectCrossings(const SweepInput& in, const JobTables& tables, int axis, bool split_open,
-                      AxisCrossings* out) {
+// The slab range [x_begin, x_end) of Y and Z crossings one collection holds; X always holds
+// every column.
+struct SlabRange {
+  uint32_t x_begin = 0, x_end = 0;
+};
+
+// The x coordinate of a hit's column for the Y and Z axes (Y: v = x; Z: u = x).
+uint32_t HitX(int axis, const ColumnHit& hit) { return axis == 1 ? hit.j : hit.i; }
+
+// The x slabs whose column centers a triangle (grid units) may cover, with a slab of margin on
+// each side for snapping, clamped to [0, nx).
+SlabRange TriangleSlabs(const glm::dvec3 (&p)[3], uint32_t nx) {
+  const double lo = std::min({p[0].x, p[1].x, p[2].x}), hi = std::max({p[0].x, p[1].x, p[2].x});
+  const double begin = std::clamp(std::floor(lo) - 1.0, 0.0, double(nx));
+  const double end = std::clamp(std::floor(hi) + 2.0, 0.0, double(nx));
+  return {uint32_t(begin), uint32_t(end)};
+}
+
+// Rasterizes the triangles `triangles` lists (all when null, `count` of them) along `axis` and
+// sorts the crossings by column. For Y and Z only the columns of `slabs` are kept, keyed from
+// the range's first slab (their keys put a slab's columns together). The token's error, if it
+// stops the rasterization (checked every few thousand triangles).
+Status CollectCrossings(const SweepInput& in, const JobTables& tables, int axis, bool split_open,
+                        const uint32_t* triangles, size_t count, SlabRange slabs,
+                        const CancelToken& cancel, KeyedParts* parts, AxisCrossings* out) {
   const PreparedMesh& mesh = *in.mesh;
   const PassPlan& plan = *in.plan;
   const auto frame = AxisFrame(axis);
   const glm::uvec3 dims = in.grid.dims;
   const uint32_t nu = dims[frame[0]], nv = dims[frame[1]], n = dims[frame[2]];
-  const size_t columns = size_t(nu) * nv;
+  const uint32_t width = slabs.x_end - slabs.x_begin;
+  const size_t columns = axis == 0 ? size_t(nu) * nv : size_t(axis == 1 ? nu : nv) * width;
+  const uint32_t key_base = axis == 0 ? 0 : ColumnKey(axis, axis == 1 ? 0 : slabs.x_begin,
+                                                        axis == 1 ? slabs.x_begin : 0, nu, nv);
   const std::vector<glm::dvec3>& positions = *in.positions;
   BitVolume* ties = in.tie_sink;
 
-  std::vector<BigVector<KeyedCrossing>>& parts = out->parts;
-  parts.resize(std::max(1u, in.threads));
-  for (auto& part : parts) part.clear();
-  ParallelForChunks(mesh.triangles.size(), in.threads, 1024, [&](size_t chunk, size_t b, size_t e) {
-    BigVector<KeyedCrossing>& part = parts[chunk];
-    for (size_t t = b; t < e; ++t) {
+  parts->resize(std::max(1u, in.threads));
+  for (auto& part : *parts) part.clear();
+  std::atomic<bool> stopped{false};
+  ParallelForChunks(count, in.threads, 1024, [&](size_t chunk, size_t b, size_t e) {
+    BigVector<KeyedCrossing>& part = (*parts)[chunk];
+    for (size_t index = b; index < e; ++index) {
+      if (((index - b) & 4095) == 4095 && (stopped.load(std::memory_order_relaxed) || !cancel.Check().ok())) {
+        stopped = true;
+        return;
+      }
+      const size_t t = triangles != nullptr ? triangles[index] : index;
       const uint32_t g = tables.group_of_triangle[t];
       const Pass& pass = plan.passes[tables.pass_of_group[g]];
       const VoxelBox& box = plan.boxes[g];
@@ -84,28 +116,67 @@ void CollectCrossings(const SweepInput& in, const JobTables& tables, int axis, b
       const glm::uvec3 tri = mesh.triangles[t];
       const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
       RasterizeColumns(axis, p, in.subpixel_bits, nu, nv, [&](const ColumnHit& hit, bool covered) {
+        if (axis != 0) {
+          const uint32_t x = HitX(axis, hit);
+          if (x < slabs.x_begin || x >= slabs.x_end) return;  // another range's column
+        }
         if (ties != nullptr) MarkNearTies(axis, hit, covered, n, ties);
         if (!covered) return;
         const uint32_t k0 = FirstToggledVoxel(hit.depth, lo, hi);
         if (k0 >= hi && !keep_all) return;
-        part.push_back({ColumnKey(axis, hit.i, hit.j, nu, nv),
+        part.push_back({ColumnKey(axis, hit.i, hit.j, nu, nv) - key_base,
                         Crossing{k0, g << 1 | uint32_t(hit.front)}});
       });
     }
   });
+  if (stopped) return cancel.Check();
   out->offsets.assign(columns + 1, 0);
   size_t total = 0;
-  for (const auto& part : parts) {
+  for (const auto& part : *parts) {
     total += part.size();
     for (const KeyedCrossing& k : part) ++out->offsets[k.key + 1];
   }
   for (size_t c = 0; c < columns; ++c) out->offsets[c + 1] += out->offsets[c];
   out->crossings.resize(total);
   // offsets[c] walks from c's start to its end, which is c + 1's start; then shift back.
-  for (const auto& part : parts)
+  for (const auto& part : *parts)
     for (const KeyedCrossing& k : part) out->crossings[out->offsets[k.key]++] = k.crossing;
   for (size_t c = columns; c > 0; --c) out->offsets[c] = out->offsets[c - 1];
   out->offsets[0] = 0;
+  return Status::Ok();
+}
+
+// Splits the slabs of `range` into runs whose Y and Z crossings number about `budget` at most
+// (one run when the whole range does, or when budget is 0): each triangle's projected areas on
+// the Y and Z planes, spread evenly over the slabs its x extent may touch.
+std::vector<SlabRange> PlanSlabRanges(const SweepInput& in, SlabRange range, uint64_t budget) {
+  const uint32_t nx = in.grid.dims.x;
+  std::vector<double> density(size_t(nx) + 1, 0.0);
+  const std::vector<glm::dvec3>& positions = *in.positions;
+  for (const glm::uvec3& tri : in.mesh->triangles) {
+    const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
+    const SlabRange span = TriangleSlabs(p, nx);
+    if (span.x_begin >= span.x_end) continue;
+    const double columns = ExpectedColumns(p, 1) + ExpectedColumns(p, 2);
+    const double per_slab = columns / double(span.x_end - span.x_begin);
+    density[span.x_begin] += per_slab;
+    density[span.x_end] -= per_slab;
+  }
+  std::vector<SlabRange> ranges;
+  double running = 0.0, held = 0.0;
+  uint32_t begin = range.x_begin;
+  for (uint32_t x = 0; x < range.x_end; ++x) {
+    running += density[x];
+    if (x < range.x_begin) continue;
+    if (budget > 0 && x > begin && held + running > double(budget)) {
+      ranges.push_back({begin, x});
+      begin = x;
+      held = 0.0;
+    }
+    held += running;
+  }
+  if (begin < range.x_end) ranges.push_back({begin, range.x_end});
+  return ranges;
 }
 
 // Resolves one column's crossings into toggle positions of its axis's signals: solid = OR of
@@ -271,8 +342,13 @@ struct XToggles {
 
 struct SweepWorkspace::Buffers {
   std::array<AxisCrossings, 3> axes;
+  KeyedParts keyed_parts;  // one axis's at a time
   XToggles x_toggles;
   std::vector<uint64_t> x_leak;
+  uint64_t peak = 0;  // the most the buffers held during the last job
+
+  uint64_t Bytes() const;
+  void NotePeak() { peak = std::max(peak, Bytes()); }
 };
 
 SweepWorkspace::SweepWorkspace() : buffers(std::make_unique<Buffers>()) {}
@@ -283,22 +359,101 @@ template <typename Vector>
 uint64_t CapacityBytes(const Vector& v) {
   return uint64_t(v.capacity()) * sizeof(typename Vector::value_type);
 }
+
+template <typename Vector>
+void Release(Vector* v) {
+  Vector().swap(*v);
+}
 }  // namespace
 
-uint64_t SweepWorkspace::bytes() const {
-  uint64_t total = CapacityBytes(buffers->x_leak) + CapacityBytes(buffers->x_toggles.offsets) +
-                   CapacityBytes(buffers->x_toggles.toggles);
-  for (const auto& part : buffers->x_toggles.parts) total += CapacityBytes(part);
-  for (const AxisCrossings& axis : buffers->axes) {
+uint64_t SweepWorkspace::Buffers::Bytes() const {
+  uint64_t total = CapacityBytes(x_leak) + CapacityBytes(x_toggles.offsets) +
+                   CapacityBytes(x_toggles.toggles);
+  for (const auto& part : x_toggles.parts) total += CapacityBytes(part);
+  for (const auto& part : keyed_parts) total += CapacityBytes(part);
+  for (const AxisCrossings& axis : axes)
     total += CapacityBytes(axis.offsets) + CapacityBytes(axis.crossings);
-    for (const auto& part : axis.parts) total += CapacityBytes(part);
-  }
   return total;
 }
 
+uint64_t SweepWorkspace::bytes() const { return buffers->Bytes(); }
+uint64_t SweepWorkspace::peak_bytes() const { return buffers->peak; }
+
 void SweepWorkspace::Trim(uint64_t keep_bytes) {
-  if (bytes() > keep_bytes) buffers = std::make_unique<Buffers>();
+  if (bytes() > keep_bytes) {
+    const uint64_t peak = buffers->peak;
+    buffers = std::make_unique<Buffers>();
+    buffers->peak = peak;
+  }
 }
+
+namespace {
+
+// What one sweep thread keeps from slab to slab: its slab planes, its output rows, and the X
+// signals at the slab it reached (X toggles are applied in x order, once per thread).
+struct SweepThreadState {
+  SweepThreadState(const glm::uvec3& d, size_t rw, int signals)
+      : slab(d.z, rw), out_rows(size_t(d.z) * rw) {
+    for (int s = 0; s < signals; ++s) x_state[s].assign(size_t(d.z) * rw, 0);
+  }
+  SlabPlanes slab;
+  std::array<std::vector<uint64_t>, 3> x_state;
+  std::vector<uint64_t> out_rows;
+  uint32_t x_next = 0;  // the X toggles of slabs below x_next are in x_state
+  uint32_t slabs_done = 0;
+  std::unique_ptr<ColumnResolver> y_resolver, z_resolver;
+};
+
+// Resolves the X columns into toggles sorted by slab, and the X leak plane. `release` frees
+// the X crossings as soon as the toggles no longer need them (large jobs).
+void ResolveXColumns(const SweepInput& in, const JobTables& tables, bool split_open, bool release,
+                     SweepWorkspace::Buffers* buffers) {
+  const glm::uvec3 d = in.grid.dims;
+  const size_t rw = (size_t(d.y) + 63) / 64;
+  AxisCrossings& x_axis = buffers->axes[0];
+  XToggles& x_toggles = buffers->x_toggles;
+  auto& parts = x_toggles.parts;
+  parts.resize(std::max(1u, in.threads));
+  for (auto& part : parts) part.clear();
+  // Chunks of whole z rows, so that no two threads write one word of x_leak.
+  ParallelForChunks(d.z, in.threads, 16, [&](size_t chunk, size_t zb, size_t ze) {
+    ColumnResolver resolver(*in.plan, tables, 0, d.x, split_open);
+    auto& part = parts[chunk];
+    // At most two toggles a crossing (its own and its group's box end): reserved, not grown.
+    part.reserve(2 * size_t(x_axis.offsets[ze * d.y] - x_axis.offsets[zb * d.y]) + 1024);
+    for (uint32_t z = uint32_t(zb); z < ze; ++z)
+      for (uint32_t y = 0; y < d.y; ++y) {
+        const uint32_t key = y + d.y * z;
+        const Crossing* c = x_axis.crossings.data();
+        const bool leaks = resolver.Resolve(
+            c + x_axis.offsets[key], c + x_axis.offsets[key + 1],
+            [&](uint32_t k, uint8_t mask) { part.push_back({k, {key, mask}}); });
+        if (leaks) buffers->x_leak[size_t(z) * rw + (y >> 6)] |= uint64_t(1) << (y & 63);
+      }
+  });
+  buffers->NotePeak();
+  if (release) {
+    Release(&x_axis.crossings);
+    Release(&x_axis.offsets);
+  }
+  x_toggles.offsets.assign(size_t(d.x) + 1, 0);
+  size_t total = 0;
+  for (const auto& part : parts) {
+    total += part.size();
+    for (const auto& t : part) ++x_toggles.offsets[t.first + 1];
+  }
+  for (uint32_t x = 0; x < d.x; ++x) x_toggles.offsets[x + 1] += x_toggles.offsets[x];
+  x_toggles.toggles.resize(total);
+  for (const auto& part : parts)
+    for (const auto& t : part) x_toggles.toggles[x_toggles.offsets[t.first]++] = t.second;
+  for (uint32_t x = d.x; x > 0; --x) x_toggles.offsets[x] = x_toggles.offsets[x - 1];
+  x_toggles.offsets[0] = 0;
+  buffers->NotePeak();
+  if (release)
+    for (auto& part : parts) Release(&part);
+}
+
+}  // namespace
 
 Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken& cancel,
                   SweepWorkspace* workspace, const SolidRowSink& sink, SweepTimes* times) {
@@ -308,6 +463,10 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   const PassPlan& plan = *in.plan;
   const bool vote3 = spec.axes[0] && spec.axes[1] && spec.axes[2];
   const bool split_open = vote3 && spec.leak_aware;
+  const SlabRange range{std::min(spec.x_begin, d.x), std::min(spec.x_end, d.x)};
+  if (range.x_begin >= range.x_end) return Status::Ok();
+  SweepWorkspace::Buffers& buffers = *workspace->buffers;
+  buffers.peak = buffers.Bytes();
 
   JobTables tables;
   tables.group_of_triangle.resize(in.mesh->triangles.size());
@@ -319,56 +478,31 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   for (uint32_t p = 0; p < plan.passes.size(); ++p)
     for (uint32_t g : plan.passes[p].groups) tables.pass_of_group[g] = p;
 
-  std::array<AxisCrossings, 3>& axes = workspace->buffers->axes;
-  for (int axis = 0; axis < 3; ++axis) {
-    if (!spec.axes[axis]) continue;
-    RETURN_IF_ERROR(cancel.Check());
-    CollectCrossings(in, tables, axis, split_open, &axes[axis]);
-  }
-  times->crossings_ms = MsSince(start);
-  const Clock::time_point sweep_start = Clock::now();
-
-  // X columns run through every slab: resolved first into toggles by slab, and one leak plane.
+  // Y and Z crossings are collected a run of slabs at a time, so that a huge grid holds only a
+  // run's; the X columns run through every slab and are collected whole, first.
+  const std::vector<SlabRange> runs =
+      spec.axes[1] || spec.axes[2] ? PlanSlabRanges(in, range, in.run_crossings)
+                                   : std::vector<SlabRange>{range};
+  const bool release = runs.size() > 1;  // a large job: free what is done with as it goes
+  std::array<AxisCrossings, 3>& axes = buffers.axes;
   const size_t rw = (size_t(d.y) + 63) / 64;
-  std::vector<uint64_t>& x_leak = workspace->buffers->x_leak;
+  std::vector<uint64_t>& x_leak = buffers.x_leak;
   x_leak.assign(size_t(d.z) * rw, 0);
-  XToggles& x_toggles = workspace->buffers->x_toggles;
-  x_toggles.offsets.clear();
+  XToggles& x_toggles = buffers.x_toggles;
+  x_toggles.offsets.assign(size_t(d.x) + 1, 0);
   x_toggles.toggles.clear();
   if (spec.axes[0]) {
-    auto& parts = x_toggles.parts;
-    parts.resize(std::max(1u, in.threads));
-    for (auto& part : parts) part.clear();
-    // Chunks of whole z rows, so that no two threads write one word of x_leak.
-    ParallelForChunks(d.z, in.threads, 16, [&](size_t chunk, size_t zb, size_t ze) {
-      ColumnResolver resolver(plan, tables, 0, d.x, split_open);
-      auto& part = parts[chunk];
-      // At most two toggles a crossing (its own and its group's box end): reserved, not grown.
-      part.reserve(2 * size_t(axes[0].offsets[ze * d.y] - axes[0].offsets[zb * d.y]) + 1024);
-      for (uint32_t z = uint32_t(zb); z < ze; ++z)
-        for (uint32_t y = 0; y < d.y; ++y) {
-          const uint32_t key = y + d.y * z;
-          const Crossing* c = axes[0].crossings.data();
-          const bool leaks = resolver.Resolve(
-              c + axes[0].offsets[key], c + axes[0].offsets[key + 1],
-              [&](uint32_t k, uint8_t mask) { part.push_back({k, {key, mask}}); });
-          if (leaks) x_leak[size_t(z) * rw + (y >> 6)] |= uint64_t(1) << (y & 63);
-        }
-    });
-    x_toggles.offsets.assign(size_t(d.x) + 1, 0);
-    size_t total = 0;
-    for (const auto& part : parts) {
-      total += part.size();
-      for (const auto& t : part) ++x_toggles.offsets[t.first + 1];
-    }
-    for (uint32_t x = 0; x < d.x; ++x) x_toggles.offsets[x + 1] += x_toggles.offsets[x];
-    x_toggles.toggles.resize(total);
-    for (const auto& part : parts)
-      for (const auto& t : part) x_toggles.toggles[x_toggles.offsets[t.first]++] = t.second;
-    for (uint32_t x = d.x; x > 0; --x) x_toggles.offsets[x] = x_toggles.offsets[x - 1];
-    x_toggles.offsets[0] = 0;
+    RETURN_IF_ERROR(cancel.Check());
+    RETURN_IF_ERROR(CollectCrossings(in, tables, 0, split_open, nullptr, in.mesh->triangles.size(),
+                                     {0, d.x}, cancel, &buffers.keyed_parts, &axes[0]));
+    buffers.NotePeak();
+    if (release)
+      for (auto& part : buffers.keyed_parts) Release(&part);
+    RETURN_IF_ERROR(cancel.Check());
+    ResolveXColumns(in, tables, split_open, release, &buffers);
   }
   RETURN_IF_ERROR(cancel.Check());
+  times->crossings_ms = MsSince(start);
 
   const uint64_t last_mask = d.y % 64 == 0 ? ~uint64_t(0) : (uint64_t(1) << (d.y % 64)) - 1;
   std::atomic<bool> cancelled{false};
@@ -376,144 +510,192 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   for (uint32_t z = 0; z < d.z; ++z)
     for (size_t w = 0; w < rw; ++w) x_leak_rows[z] |= x_leak[size_t(z) * rw + w] != 0;
   const int signals = split_open ? 3 : 1;
-  // Unordered: each thread sweeps a contiguous range of slabs. Ordered: thread t of T takes the
-  // slabs x with x % T == t (all threads advance the X state through every slab) and hands its
-  // slab on when the one before it has been.
-  const unsigned workers = spec.ordered ? unsigned(std::max<size_t>(1, std::min<size_t>(in.threads, d.x))) : 0;
+  // Unordered: each thread sweeps a contiguous part of each run's slabs. Ordered: thread t of T
+  // takes the slabs x with x % T == t and hands its slab on when the one before it has been.
+  const unsigned threads = std::max(1u, in.threads);
+  const unsigned workers =
+      spec.ordered ? unsigned(std::max<size_t>(1, std::min<size_t>(threads, range.x_end - range.x_begin))) : 0;
+  std::vector<std::unique_ptr<SweepThreadState>> states(threads);
   std::mutex turn_mutex;
   std::condition_variable turn_changed;
-  uint32_t next_slab = 0;  // ordered: the slab whose rows go to the sink next
-  auto sweep = [&](size_t worker, size_t xb, size_t xe) {
-    SlabPlanes slab(d.z, rw);
-    std::array<std::vector<uint64_t>, 3> x_state;  // X signals at the current slab
-    for (int s = 0; s < signals; ++s) x_state[s].assign(size_t(d.z) * rw, 0);
-    auto apply_x = [&](uint32_t x) {
-      for (uint32_t t = x_toggles.offsets[x]; t < x_toggles.offsets[x + 1]; ++t) {
+  uint32_t next_slab = range.x_begin;  // ordered: the slab whose rows go to the sink next
+  SlabRange run;                       // the run whose Y and Z crossings are collected
+  auto sweep_slab = [&](SweepThreadState& state, uint32_t x) -> bool {
+    if ((state.slabs_done++ & 7) == 0 && !cancel.Check().ok()) {
+      std::lock_guard<std::mutex> lock(turn_mutex);
+      cancelled = true;
+      turn_changed.notify_all();
+      return false;
+    }
+    SlabPlanes& slab = state.slab;
+    auto& x_state = state.x_state;
+    for (; spec.axes[0] && state.x_next <= x; ++state.x_next)
+      for (uint32_t t = x_toggles.offsets[state.x_next]; t < x_toggles.offsets[state.x_next + 1]; ++t) {
         const auto [pos, mask] = x_toggles.toggles[t];
         const uint32_t z = pos / d.y, y = pos % d.y;
         for (uint8_t bit : {kSolid, kFull, kHalf})
           if (mask & bit) ToggleBit(&x_state[SignalIndex(bit)][size_t(z) * rw], y);
       }
-    };
-    if (spec.axes[0])
-      for (uint32_t x = 0; x < xb; ++x) apply_x(x);  // the X state at this thread's first slab
-    ColumnResolver y_resolver(plan, tables, 1, d.y, split_open);
-    ColumnResolver z_resolver(plan, tables, 2, d.z, split_open);
-    const std::vector<uint64_t> zeros(rw, 0);
-    std::vector<uint64_t> out_rows(size_t(d.z) * rw);
-    for (uint32_t x = uint32_t(xb); x < xe; ++x) {
-      if ((x & 15) == 0 && !cancel.Check().ok()) {
-        std::lock_guard<std::mutex> lock(turn_mutex);
-        cancelled = true;
-        turn_changed.notify_all();
-        return;
-      }
-      if (spec.axes[0]) apply_x(x);
-      if (workers > 0 && x % workers != worker) continue;
-      if (spec.axes[1]) {
-        const Crossing* c = axes[1].crossings.data();
-        for (uint32_t z = 0; z < d.z; ++z) {
-          const uint32_t key = z + d.z * x;
-          slab.y_leak_rows[z] = y_resolver.Resolve(
-              c + axes[1].offsets[key], c + axes[1].offsets[key + 1], [&](uint32_t k, uint8_t mask) {
-                for (uint8_t bit : {kSolid, kFull, kHalf})
-                  if (mask & bit) {
-                    ToggleBit(slab.Row(1, SignalIndex(bit), z), k);
-                    slab.y_touched[SignalIndex(bit)][z] = 1;
-                  }
-              });
-        }
-        for (int s = 0; s < signals; ++s)
-          for (uint32_t z = 0; z < d.z; ++z)
-            if (slab.y_touched[s][z]) PrefixXorRow(slab.Row(1, s, z), rw);
-      }
-      slab.z_first = {d.z, d.z, d.z};
-      slab.z_leaks = false;
-      if (spec.axes[2]) {
-        const Crossing* c = axes[2].crossings.data();
-        for (uint32_t y = 0; y < d.y; ++y) {
-          const uint32_t key = y + d.y * x;
-          const bool leaks = z_resolver.Resolve(
-              c + axes[2].offsets[key], c + axes[2].offsets[key + 1], [&](uint32_t k, uint8_t mask) {
-                for (uint8_t bit : {kSolid, kFull, kHalf})
-                  if (mask & bit) {
-                    ToggleBit(slab.Row(2, SignalIndex(bit), k), y);
-                    slab.z_first[SignalIndex(bit)] = std::min(slab.z_first[SignalIndex(bit)], k);
-                  }
-              });
-          if (leaks) {
-            slab.z_leak_bits[y >> 6] |= uint64_t(1) << (y & 63);
-            slab.z_leaks = true;
-          }
-        }
-        // Toggles to parity along z: each row XORs the one before it.
-        for (int s = 0; s < signals; ++s)
-          for (uint32_t z = slab.z_first[s] + 1; z < d.z; ++z) {
-            uint64_t* row = slab.Row(2, s, z);
-            const uint64_t* prev = slab.Row(2, s, z - 1);
-            for (size_t w = 0; w < rw; ++w) row[w] ^= prev[w];
-          }
-      }
-      const int only = spec.axes[0] ? 0 : spec.axes[1] ? 1 : 2;
+    ColumnResolver& y_resolver = *state.y_resolver;
+    ColumnResolver& z_resolver = *state.z_resolver;
+    if (spec.axes[1]) {
+      const Crossing* c = axes[1].crossings.data();
+      const BigVector<uint32_t>& offsets = axes[1].offsets;
       for (uint32_t z = 0; z < d.z; ++z) {
-        uint64_t* o = &out_rows[size_t(z) * rw];
-        const uint64_t* s[3] = {spec.axes[0] ? &x_state[0][size_t(z) * rw] : zeros.data(),
-                                slab.Row(1, 0, z), slab.Row(2, 0, z)};
-        const bool leaks = split_open && (x_leak_rows[z] || slab.y_leak_rows[z] || slab.z_leaks);
-        if (!vote3) {
-          std::memcpy(o, s[only], rw * sizeof(uint64_t));
-        } else if (!leaks) {
-          // Without a leaking column the leak-aware vote is the plain majority.
-          for (size_t w = 0; w < rw; ++w) o[w] = Majority(s[0][w], s[1][w], s[2][w]);
-        } else {
-          const uint64_t* full[3] = {&x_state[1][size_t(z) * rw], slab.Row(1, 1, z), slab.Row(2, 1, z)};
-          const uint64_t* half[3] = {&x_state[2][size_t(z) * rw], slab.Row(1, 2, z), slab.Row(2, 2, z)};
-          const uint64_t y_leak = slab.y_leak_rows[z] ? ~uint64_t(0) : 0;
-          for (size_t w = 0; w < rw; ++w) {
-            const uint64_t sw[3] = {s[0][w], s[1][w], s[2][w]};
-            const uint64_t lw[3] = {x_leak[size_t(z) * rw + w], y_leak, slab.z_leak_bits[w]};
-            if ((lw[0] | lw[1] | lw[2]) == 0) {
-              o[w] = Majority(sw[0], sw[1], sw[2]);
-              continue;
-            }
-            const uint64_t fw[3] = {full[0][w], full[1][w], full[2][w]};
-            const uint64_t hw[3] = {half[0][w], half[1][w], half[2][w]};
-            o[w] = LeakAwareVoteWord(sw, lw, fw, hw);
-          }
-        }
-        o[rw - 1] &= last_mask;
+        const uint32_t key = z + d.z * (x - run.x_begin);
+        slab.y_leak_rows[z] = y_resolver.Resolve(
+            c + offsets[key], c + offsets[key + 1], [&](uint32_t k, uint8_t mask) {
+              for (uint8_t bit : {kSolid, kFull, kHalf})
+                if (mask & bit) {
+                  ToggleBit(slab.Row(1, SignalIndex(bit), z), k);
+                  slab.y_touched[SignalIndex(bit)][z] = 1;
+                }
+            });
       }
-      if (workers > 0) {
-        std::unique_lock<std::mutex> lock(turn_mutex);
-        turn_changed.wait(lock, [&] { return next_slab == x || cancelled; });
-        if (cancelled) return;
-      }
-      for (uint32_t z = 0; z < d.z; ++z) sink(x, z, &out_rows[size_t(z) * rw]);
-      if (workers > 0) {
-        std::lock_guard<std::mutex> lock(turn_mutex);
-        next_slab = x + 1;
-        turn_changed.notify_all();
-      }
-      // Back to all zero for the next slab.
-      for (int s = 0; s < signals; ++s) {
+      for (int s = 0; s < signals; ++s)
         for (uint32_t z = 0; z < d.z; ++z)
-          if (slab.y_touched[s][z]) {
-            std::fill_n(slab.Row(1, s, z), rw, 0);
-            slab.y_touched[s][z] = 0;
-          }
-        if (slab.z_first[s] < d.z)
-          std::fill(slab.planes[2][s].begin() + size_t(slab.z_first[s]) * rw, slab.planes[2][s].end(), 0);
-      }
-      if (slab.z_leaks) std::fill(slab.z_leak_bits.begin(), slab.z_leak_bits.end(), 0);
+          if (slab.y_touched[s][z]) PrefixXorRow(slab.Row(1, s, z), rw);
     }
+    slab.z_first = {d.z, d.z, d.z};
+    slab.z_leaks = false;
+    if (spec.axes[2]) {
+      const Crossing* c = axes[2].crossings.data();
+      const BigVector<uint32_t>& offsets = axes[2].offsets;
+      for (uint32_t y = 0; y < d.y; ++y) {
+        const uint32_t key = y + d.y * (x - run.x_begin);
+        const bool leaks = z_resolver.Resolve(
+            c + offsets[key], c + offsets[key + 1], [&](uint32_t k, uint8_t mask) {
+              for (uint8_t bit : {kSolid, kFull, kHalf})
+                if (mask & bit) {
+                  ToggleBit(slab.Row(2, SignalIndex(bit), k), y);
+                  slab.z_first[SignalIndex(bit)] = std::min(slab.z_first[SignalIndex(bit)], k);
+                }
+            });
+        if (leaks) {
+          slab.z_leak_bits[y >> 6] |= uint64_t(1) << (y & 63);
+          slab.z_leaks = true;
+        }
+      }
+      // Toggles to parity along z: each row XORs the one before it.
+      for (int s = 0; s < signals; ++s)
+        for (uint32_t z = slab.z_first[s] + 1; z < d.z; ++z) {
+          uint64_t* row = slab.Row(2, s, z);
+          const uint64_t* prev = slab.Row(2, s, z - 1);
+          for (size_t w = 0; w < rw; ++w) row[w] ^= prev[w];
+        }
+    }
+    const int only = spec.axes[0] ? 0 : spec.axes[1] ? 1 : 2;
+    const std::vector<uint64_t> zeros(spec.axes[0] ? 0 : rw, 0);
+    for (uint32_t z = 0; z < d.z; ++z) {
+      uint64_t* o = &state.out_rows[size_t(z) * rw];
+      const uint64_t* s[3] = {spec.axes[0] ? &x_state[0][size_t(z) * rw] : zeros.data(),
+                              slab.Row(1, 0, z), slab.Row(2, 0, z)};
+      const bool leaks = split_open && (x_leak_rows[z] || slab.y_leak_rows[z] || slab.z_leaks);
+      if (!vote3) {
+        std::memcpy(o, s[only], rw * sizeof(uint64_t));
+      } else if (!leaks) {
+        // Without a leaking column the leak-aware vote is the plain majority.
+        for (size_t w = 0; w < rw; ++w) o[w] = Majority(s[0][w], s[1][w], s[2][w]);
+      } else {
+        const uint64_t* full[3] = {&x_state[1][size_t(z) * rw], slab.Row(1, 1, z), slab.Row(2, 1, z)};
+        const uint64_t* half[3] = {&x_state[2][size_t(z) * rw], slab.Row(1, 2, z), slab.Row(2, 2, z)};
+        const uint64_t y_leak = slab.y_leak_rows[z] ? ~uint64_t(0) : 0;
+        for (size_t w = 0; w < rw; ++w) {
+          const uint64_t sw[3] = {s[0][w], s[1][w], s[2][w]};
+          const uint64_t lw[3] = {x_leak[size_t(z) * rw + w], y_leak, slab.z_leak_bits[w]};
+          if ((lw[0] | lw[1] | lw[2]) == 0) {
+            o[w] = Majority(sw[0], sw[1], sw[2]);
+            continue;
+          }
+          const uint64_t fw[3] = {full[0][w], full[1][w], full[2][w]};
+          const uint64_t hw[3] = {half[0][w], half[1][w], half[2][w]};
+          o[w] = LeakAwareVoteWord(sw, lw, fw, hw);
+        }
+      }
+      o[rw - 1] &= last_mask;
+    }
+    if (workers > 0) {
+      std::unique_lock<std::mutex> lock(turn_mutex);
+      turn_changed.wait(lock, [&] { return next_slab == x || cancelled; });
+      if (cancelled) return false;
+    }
+    for (uint32_t z = 0; z < d.z; ++z) sink(x, z, &state.out_rows[size_t(z) * rw]);
+    if (workers > 0) {
+      std::lock_guard<std::mutex> lock(turn_mutex);
+      next_slab = x + 1;
+      turn_changed.notify_all();
+    }
+    // Back to all zero for the next slab.
+    for (int s = 0; s < signals; ++s) {
+      for (uint32_t z = 0; z < d.z; ++z)
+        if (slab.y_touched[s][z]) {
+          std::fill_n(slab.Row(1, s, z), rw, 0);
+          slab.y_touched[s][z] = 0;
+        }
+      if (slab.z_first[s] < d.z)
+        std::fill(slab.planes[2][s].begin() + size_t(slab.z_first[s]) * rw, slab.planes[2][s].end(), 0);
+    }
+    if (slab.z_leaks) std::fill(slab.z_leak_bits.begin(), slab.z_leak_bits.end(), 0);
+    return true;
   };
-  if (workers > 0) {
-    ParallelForChunks(workers, workers, 1, [&](size_t t, size_t, size_t) { sweep(t, 0, d.x); });
-  } else {
-    ParallelForChunks(d.x, in.threads, 4, [&](size_t, size_t xb, size_t xe) { sweep(0, xb, xe); });
+  auto state_of = [&](size_t thread) -> SweepThreadState& {
+    if (!states[thread]) {
+      states[thread] = std::make_unique<SweepThreadState>(d, rw, signals);
+      states[thread]->y_resolver = std::make_unique<ColumnResolver>(plan, tables, 1, d.y, split_open);
+      states[thread]->z_resolver = std::make_unique<ColumnResolver>(plan, tables, 2, d.z, split_open);
+    }
+    return *states[thread];
+  };
+
+  double collect_ms = 0.0;
+  const Clock::time_point sweep_start = Clock::now();
+  std::vector<uint32_t> run_triangles;
+  for (const SlabRange& next : runs) {
+    run = next;
+    const Clock::time_point collect_start = Clock::now();
+    const uint32_t* triangles = nullptr;
+    size_t count = in.mesh->triangles.size();
+    if (runs.size() > 1) {
+      run_triangles.clear();
+      const std::vector<glm::dvec3>& positions = *in.positions;
+      for (uint32_t t = 0; t < in.mesh->triangles.size(); ++t) {
+        const glm::uvec3 tri = in.mesh->triangles[t];
+        const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
+        const SlabRange span = TriangleSlabs(p, d.x);
+        if (span.x_begin < run.x_end && run.x_begin < span.x_end) run_triangles.push_back(t);
+      }
+      triangles = run_triangles.data();
+      count = run_triangles.size();
+    }
+    for (int axis = 1; axis < 3; ++axis) {
+      if (!spec.axes[axis]) continue;
+      RETURN_IF_ERROR(cancel.Check());
+      RETURN_IF_ERROR(CollectCrossings(in, tables, axis, split_open, triangles, count, run, cancel,
+                                       &buffers.keyed_parts, &axes[axis]));
+      buffers.NotePeak();
+    }
+    collect_ms += MsSince(collect_start);
+    const uint32_t width = run.x_end - run.x_begin;
+    if (workers > 0) {
+      // Every thread runs, even one without a slab in this run: the turns need them all.
+      ParallelForChunks(workers, workers, 1, [&](size_t t, size_t, size_t) {
+        SweepThreadState& state = state_of(t);
+        // Slab x is thread (x % workers)'s; this run's first one of thread t:
+        uint32_t x = run.x_begin + uint32_t((t + workers - run.x_begin % workers) % workers);
+        for (; x < run.x_end; x += workers)
+          if (!sweep_slab(state, x)) return;
+      });
+    } else {
+      ParallelForChunks(width, threads, 4, [&](size_t t, size_t xb, size_t xe) {
+        SweepThreadState& state = state_of(t);
+        for (uint32_t x = run.x_begin + uint32_t(xb); x < run.x_begin + xe; ++x)
+          if (!sweep_slab(state, x)) return;
+      });
+    }
+    if (cancelled) return cancel.Check();
   }
-  if (cancelled) return cancel.Check();
-  times->sweep_ms = MsSince(sweep_start);
+  times->crossings_ms += collect_ms;
+  times->sweep_ms = MsSince(sweep_start) - collect_ms;
   return Status::Ok();
 }
 

@@ -19,6 +19,7 @@
 #include "common/bit_volume.h"
 #include "common/grid.h"
 #include "common/status.h"
+#include "gpu/job_memory.h"
 #include "gpu/mesh_prep.h"
 #include "gpu/pass_plan.h"
 #include "gpu/slice_backend.h"
@@ -33,6 +34,10 @@ struct SweepSpec {
   // Rows reach the sink in order (x ascending, then z) and one at a time, for streaming;
   // otherwise in any order from several threads.
   bool ordered = false;
+  // Only slabs [x_begin, x_end) of the grid are made (clamped to the grid); the X parity of
+  // their columns still counts every crossing before them.
+  uint32_t x_begin = 0;
+  uint32_t x_end = UINT32_MAX;
 };
 
 struct SweepInput {
@@ -44,6 +49,9 @@ struct SweepInput {
   unsigned threads = 1;
   // When set, voxels whose value hinges on a near-tie are ORed in (as RenderPass does).
   BitVolume* tie_sink = nullptr;
+  // The Y and Z crossings held at once, about: slabs are swept in runs whose crossings fit, so
+  // that memory stays bounded on huge grids (the X crossings are held whole). 0: one run.
+  uint64_t run_crossings = kSweepRunCrossings;
 };
 
 struct SweepTimes {
@@ -60,8 +68,10 @@ class SweepWorkspace {
   SweepWorkspace(const SweepWorkspace&) = delete;
   SweepWorkspace& operator=(const SweepWorkspace&) = delete;
 
-  // Bytes the buffers hold now (their capacities): after a job, what it reached.
+  // Bytes the buffers hold now (their capacities), and the most they held during the last job
+  // (large jobs free buffers as they finish with them).
   uint64_t bytes() const;
+  uint64_t peak_bytes() const;
   // Frees the buffers when they hold more than `keep_bytes`: a worker keeps at most that much
   // between jobs.
   void Trim(uint64_t keep_bytes);

@@ -43,7 +43,7 @@ StatusOr<std::vector<EGLDeviceEXT>> QueryDevices() {
 // Hardware first (NVIDIA ahead of other vendors), software last.
 int Rank(const EglDeviceInfo& d) {
   if (d.software) return 2;
-  return d.extensions.find("EGL_NV_device_cuda") != std::string::npos ? 0 : 1;
+  return d.nvidia ? 0 : 1;
 }
 
 }  // namespace
@@ -79,13 +79,16 @@ StatusOr<std::vector<EglDeviceInfo>> ListEglDevices() {
     const char* ext = DeviceApi().query_device_string(devices[i], EGL_EXTENSIONS);
     info.extensions = ext ? ext : "";
     info.software = info.extensions.find("EGL_MESA_device_software") != std::string::npos;
+    info.nvidia = info.extensions.find("EGL_NV_device_cuda") != std::string::npos;
     out.push_back(info);
   }
   return out;
 }
 
-StatusOr<std::unique_ptr<EglDisplay>> EglDisplay::Open(const std::string& choice) {
-  ASSIGN_OR_RETURN(std::vector<EGLDeviceEXT> devices, QueryDevices());
+namespace {
+
+// The devices `choice` names, in the order Open and Shared try them.
+StatusOr<std::vector<EglDeviceInfo>> Candidates(const std::string& choice) {
   ASSIGN_OR_RETURN(std::vector<EglDeviceInfo> infos, ListEglDevices());
   std::vector<EglDeviceInfo> candidates;
   if (choice == "auto" || choice == "hardware" || choice == "software") {
@@ -93,42 +96,80 @@ StatusOr<std::unique_ptr<EglDisplay>> EglDisplay::Open(const std::string& choice
       if (choice == "auto" || d.software == (choice == "software")) candidates.push_back(d);
     std::stable_sort(candidates.begin(), candidates.end(),
                      [](const EglDeviceInfo& a, const EglDeviceInfo& b) { return Rank(a) < Rank(b); });
-  } else {
-    char* end = nullptr;
-    const long index = std::strtol(choice.c_str(), &end, 10);
-    if (choice.empty() || *end != '\0' || index < 0 || index >= long(infos.size()))
-      return InvalidArgument("egl_device: expected auto, hardware, software or an index below " +
-                             std::to_string(infos.size()) + ", got '" + choice + "'");
-    candidates.push_back(infos[index]);
+    return candidates;
   }
-  std::string failures;
-  for (EglDeviceInfo& d : candidates) {
-    EGLDisplay display =
-        DeviceApi().get_platform_display(EGL_PLATFORM_DEVICE_EXT, devices[d.index], nullptr);
-    EGLint major = 0, minor = 0;
-    if (display == EGL_NO_DISPLAY || !eglInitialize(display, &major, &minor)) {
-      failures += " device " + std::to_string(d.index) + ": " + EglErrorString(eglGetError()) + ";";
-      continue;
-    }
-    const char* vendor = eglQueryString(display, EGL_VENDOR);
-    d.vendor = vendor ? vendor : "";
-    return std::unique_ptr<EglDisplay>(new EglDisplay(display, d));
-  }
+  char* end = nullptr;
+  const long index = std::strtol(choice.c_str(), &end, 10);
+  if (choice.empty() || *end != '\0' || index < 0 || index >= long(infos.size()))
+    return InvalidArgument("egl_device: expected auto, hardware, software or an index below " +
+                           std::to_string(infos.size()) + ", got '" + choice + "'");
+  candidates.push_back(infos[index]);
+  return candidates;
+}
+
+// `failures`: " EGL: device 0: EGL_BAD_...;" per candidate that did not initialize.
+Status NoUsableDevice(const std::string& choice, const std::string& failures) {
   return Unavailable("EGL: no usable device for '" + choice + "':" +
                      (failures.empty() ? std::string(" none matched") : failures));
 }
 
-StatusOr<std::shared_ptr<EglDisplay>> EglDisplay::Shared(const std::string& choice) {
-  static std::mutex mutex;
-  static std::map<std::string, std::weak_ptr<EglDisplay>> displays;
-  std::lock_guard<std::mutex> lock(mutex);
-  if (std::shared_ptr<EglDisplay> live = displays[choice].lock()) return live;
-  ASSIGN_OR_RETURN(std::unique_ptr<EglDisplay> opened, Open(choice));
-  std::shared_ptr<EglDisplay> shared(std::move(opened));
-  displays[choice] = shared;
-  return shared;
+}  // namespace
+
+StatusOr<std::unique_ptr<EglDisplay>> EglDisplay::Initialize(EGLDeviceEXT device, EglDeviceInfo info) {
+  EGLDisplay display = DeviceApi().get_platform_display(EGL_PLATFORM_DEVICE_EXT, device, nullptr);
+  EGLint major = 0, minor = 0;
+  if (display == EGL_NO_DISPLAY || !eglInitialize(display, &major, &minor))
+    return Unavailable("EGL: device " + std::to_string(info.index) + ": " + EglErrorString(eglGetError()));
+  const char* vendor = eglQueryString(display, EGL_VENDOR);
+  info.vendor = vendor ? vendor : "";
+  return std::unique_ptr<EglDisplay>(new EglDisplay(display, std::move(info)));
 }
 
-EglDisplay::~EglDisplay() { eglTerminate(display_); }
+StatusOr<std::unique_ptr<EglDisplay>> EglDisplay::Open(const std::string& choice) {
+  ASSIGN_OR_RETURN(std::vector<EGLDeviceEXT> devices, QueryDevices());
+  ASSIGN_OR_RETURN(std::vector<EglDeviceInfo> candidates, Candidates(choice));
+  std::string failures;
+  for (EglDeviceInfo& d : candidates) {
+    StatusOr<std::unique_ptr<EglDisplay>> opened = Initialize(devices[d.index], d);
+    if (opened.ok()) return opened;
+    failures += " " + opened.status().message() + ";";
+  }
+  return NoUsableDevice(choice, failures);
+}
+
+StatusOr<std::shared_ptr<EglDisplay>> EglDisplay::Shared(const std::string& choice) {
+  // By device, not by choice: two choices naming one device must not initialize (and later
+  // terminate) its display twice. Never destroyed: a display released during exit still locks.
+  static std::mutex& mutex = *new std::mutex;
+  static auto& displays = *new std::map<EGLDeviceEXT, std::weak_ptr<EglDisplay>>;
+  ASSIGN_OR_RETURN(std::vector<EGLDeviceEXT> devices, QueryDevices());
+  ASSIGN_OR_RETURN(std::vector<EglDeviceInfo> candidates, Candidates(choice));
+  std::lock_guard<std::mutex> lock(mutex);
+  std::string failures;
+  for (EglDeviceInfo& d : candidates) {
+    const EGLDeviceEXT device = devices[d.index];
+    if (std::shared_ptr<EglDisplay> live = displays[device].lock()) return live;
+    StatusOr<std::unique_ptr<EglDisplay>> opened = Initialize(device, d);
+    if (!opened.ok()) {
+      failures += " " + opened.status().message() + ";";
+      continue;
+    }
+    // The last owner's release races a new Shared() for the device: its weak_ptr has expired
+    // before this deleter runs, so the new caller may have initialized the same EGLDisplay
+    // handle again meanwhile. Then the new object owns the handle and this one must not end it.
+    std::shared_ptr<EglDisplay> shared(opened.value().release(), [device](EglDisplay* display) {
+      std::lock_guard<std::mutex> release_lock(mutex);
+      if (!displays[device].expired()) display->display_ = EGL_NO_DISPLAY;
+      delete display;
+    });
+    displays[device] = shared;
+    return shared;
+  }
+  return NoUsableDevice(choice, failures);
+}
+
+EglDisplay::~EglDisplay() {
+  if (display_ != EGL_NO_DISPLAY) eglTerminate(display_);
+}
 
 }  // namespace voxel::gpu

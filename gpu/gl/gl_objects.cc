@@ -58,18 +58,33 @@ StatusOr<GlProgram> LinkComputeProgram(const std::string& compute_source) {
   return Link({cs});
 }
 
+Status GlErrorsStatus(const std::vector<GLenum>& errors, const char* what) {
+  if (errors.empty()) return Status::Ok();
+  bool device_lost = false;
+  std::string names;
+  for (const GLenum error : errors) {
+    const char* name = error == GL_OUT_OF_MEMORY ? "GL_OUT_OF_MEMORY"
+                       : error == GL_CONTEXT_LOST ? "GL_CONTEXT_LOST"
+                       : error == GL_INVALID_OPERATION ? "GL_INVALID_OPERATION"
+                       : error == GL_INVALID_VALUE ? "GL_INVALID_VALUE"
+                       : error == GL_INVALID_ENUM ? "GL_INVALID_ENUM"
+                       : error == GL_INVALID_FRAMEBUFFER_OPERATION ? "GL_INVALID_FRAMEBUFFER_OPERATION"
+                       : "GL error";
+    device_lost |= error == GL_OUT_OF_MEMORY || error == GL_CONTEXT_LOST;
+    char code[48];
+    std::snprintf(code, sizeof code, "%s (0x%04x)", name, error);
+    names += (names.empty() ? "" : ", ") + std::string(code);
+  }
+  const std::string message = "GL: " + names + " during " + what;
+  return device_lost ? Unavailable(message) : Internal(message);
+}
+
 Status CheckGlError(const char* what) {
-  const GLenum error = glGetError();
-  if (error == GL_NO_ERROR) return Status::Ok();
-  const char* name = error == GL_OUT_OF_MEMORY ? "GL_OUT_OF_MEMORY"
-                     : error == GL_INVALID_OPERATION ? "GL_INVALID_OPERATION"
-                     : error == GL_INVALID_VALUE ? "GL_INVALID_VALUE"
-                     : error == GL_INVALID_ENUM ? "GL_INVALID_ENUM"
-                     : error == GL_INVALID_FRAMEBUFFER_OPERATION ? "GL_INVALID_FRAMEBUFFER_OPERATION"
-                     : "GL error";
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "GL: %s (0x%04x) during %s", name, error, what);
-  return Unavailable(buf);
+  // GL records one error per kind until it is read; a lost context may report forever.
+  std::vector<GLenum> errors;
+  for (GLenum error = glGetError(); error != GL_NO_ERROR && errors.size() < 16; error = glGetError())
+    errors.push_back(error);
+  return GlErrorsStatus(errors, what);
 }
 
 }  // namespace voxel::gpu

@@ -8,6 +8,7 @@
 
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "common/status.h"
 
@@ -55,8 +56,13 @@ inline GlVertexArray MakeVertexArray() { GLuint n = 0; glCreateVertexArrays(1, &
 StatusOr<GlProgram> LinkProgram(const std::string& vertex_source, const std::string& fragment_source);
 StatusOr<GlProgram> LinkComputeProgram(const std::string& compute_source);
 
-// OK, or UNAVAILABLE naming the GL error and `what` (GL_OUT_OF_MEMORY, lost context: the
-// worker should rebuild its context).
+// Takes every pending GL error (so that none is left for the next check) and returns OK, or
+// the status GlErrorsStatus gives for them.
 Status CheckGlError(const char* what);
+
+// What GL errors mean for the job, naming them all and `what`: UNAVAILABLE when one is
+// GL_OUT_OF_MEMORY or a lost context (the worker rebuilds its context; a retry can succeed),
+// INTERNAL otherwise (GL_INVALID_*: a bug of ours, which no retry fixes). OK for none.
+Status GlErrorsStatus(const std::vector<GLenum>& errors, const char* what);
 
 }  // namespace voxel::gpu

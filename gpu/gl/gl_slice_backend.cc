@@ -183,6 +183,7 @@ Status GlSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const P
 
 Status GlSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutput& out,
                                   uint32_t* draws, const CancelToken& cancel) {
+  if (mesh_ == nullptr) return FailedPrecondition("gl backend: no job; call Begin first");
   if (!out.entries) return DrawPass(axis, pass_index, GL_NONE, out.parity, out.odd, draws, cancel);
   // Split by facing as two culled draws rather than one draw into twice the attachments:
   // fill (one logic op per attachment per fragment) dominates, and each fragment then writes
@@ -325,6 +326,7 @@ void GlSliceBackend::ScatterRange(int axis, uint32_t u0, uint32_t v0, uint32_t w
 }
 
 Status GlSliceBackend::RenderSurface(BitVolume* surface, const CancelToken& cancel) {
+  if (mesh_ == nullptr) return FailedPrecondition("gl backend: no job; call Begin first");
   const glm::uvec3 dims = grid_.dims;
   const size_t row_bytes = surface->row_words() * sizeof(uint64_t);
   const size_t slab_bytes = row_bytes * dims.z;
@@ -340,7 +342,8 @@ Status GlSliceBackend::RenderSurface(BitVolume* surface, const CancelToken& canc
   glUseProgram(surface_program_.get());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, positions_.get());
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, indices_.get());
-  glNamedBufferData(surface_bits_.get(), GLsizeiptr(slab_bytes * slab_x), nullptr, GL_DYNAMIC_READ);
+  surface_bits_bytes_ = slab_bytes * slab_x;
+  glNamedBufferData(surface_bits_.get(), GLsizeiptr(surface_bits_bytes_), nullptr, GL_DYNAMIC_READ);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, surface_bits_.get());
   glUniform3ui(glGetUniformLocation(surface_program_.get(), "dims"), dims.x, dims.y, dims.z);
   glUniform1ui(glGetUniformLocation(surface_program_.get(), "row_words32"), GLuint(surface->row_words() * 2));
@@ -367,6 +370,25 @@ Status GlSliceBackend::RenderSurface(BitVolume* surface, const CancelToken& canc
     readback_ms_ += std::chrono::duration<double, std::milli>(Clock::now() - read_start).count();
   }
   return Status::Ok();
+}
+
+uint64_t GlSliceBackend::KeptBytes() const {
+  return uint64_t(kAttachments) * target_width_ * target_height_ * 16 + surface_bits_bytes_ +
+         staging_.capacity() * sizeof(uint32_t);
+}
+
+void GlSliceBackend::Trim(uint64_t keep_bytes) {
+  if (KeptBytes() <= keep_bytes) return;
+  std::vector<uint32_t>().swap(staging_);
+  if (surface_bits_bytes_ > 0) {
+    glNamedBufferData(surface_bits_.get(), 16, nullptr, GL_DYNAMIC_READ);
+    surface_bits_bytes_ = 0;
+  }
+  if (KeptBytes() > keep_bytes) {
+    // Deleting a texture detaches it from the framebuffer; EnsureTargets makes new ones.
+    for (GlTexture& target : targets_) target = GlTexture();
+    target_width_ = target_height_ = 0;
+  }
 }
 
 double GlSliceBackend::TakeReadbackMs() {

@@ -26,12 +26,21 @@ class GlSliceBackend final : public SliceBackend {
   static StatusOr<std::unique_ptr<GlSliceBackend>> Create(const std::string& egl_device);
   ~GlSliceBackend() override;
 
-  std::string Name() const override { return "gl: " + context_->renderer(); }
+  // "gl: <GL_RENDERER> [egl device <index>]".
+  std::string Name() const override {
+    return "gl: " + context_->renderer() + " [egl device " +
+           std::to_string(context_->display().device().index) + "]";
+  }
   Status Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) override;
+  void End() override { mesh_ = nullptr, plan_ = nullptr; }
   Status RenderPass(int axis, uint32_t pass, const PassOutput& out, uint32_t* draws,
                     const CancelToken& cancel) override;
   Status RenderSurface(BitVolume* surface, const CancelToken& cancel) override;
   double TakeReadbackMs() override;
+  // The slicemap targets, the surface bit buffer and the readback staging (host memory on
+  // llvmpipe, device memory on a GPU but for the staging).
+  uint64_t KeptBytes() const override;
+  void Trim(uint64_t keep_bytes) override;
 
  private:
   explicit GlSliceBackend(std::unique_ptr<EglContext> context);
@@ -49,6 +58,7 @@ class GlSliceBackend final : public SliceBackend {
   GlProgram programs_[kAttachments];  // by attachment count - 1
   GlProgram surface_program_;
   GlBuffer surface_bits_;
+  size_t surface_bits_bytes_ = 0;
   GlVertexArray vao_;
   GlBuffer positions_, groups_, indices_, ranges_, planes_;
   GlFramebuffer framebuffer_;

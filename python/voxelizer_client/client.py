@@ -41,7 +41,14 @@ def _retry_pushback(error: grpc.Call) -> float | None:
 def _status_error(error: grpc.RpcError) -> VoxelizerError:
     # Every RpcError a stub raises is also a grpc.Call carrying the status and trailers.
     assert isinstance(error, grpc.Call)
-    return VoxelizerError(error.code(), error.details() or "", _retry_pushback(error))
+    details = error.details() or ""
+    # The service gives every CANCELLED a reason; a bare one is gRPC's own, for a call that
+    # reached a server as it shut down: retryable, as the C++ client reports it.
+    if error.code() == grpc.StatusCode.CANCELLED and details in ("", "CANCELLED"):
+        return VoxelizerError(grpc.StatusCode.UNAVAILABLE,
+                              "the server cancelled the call without a reason (it was shutting down); retry",
+                              _retry_pushback(error))
+    return VoxelizerError(error.code(), details, _retry_pushback(error))
 
 
 class VoxelizerClient:

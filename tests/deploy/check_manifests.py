@@ -11,7 +11,8 @@ is TOML whose every key is a server flag, and the server accepts it with the pod
 the base and the image never set a file's key in the environment too (it would hide the file's);
 with those settings, the listen port is the container port, both probes' gRPC port and the
 Services' target, and the grace period exceeds the drain timeout; selectors match the pod labels;
-the GPU overlay asks for a GPU and tolerates GPU nodes; the Dockerfile's EXPOSE, ENV and
+the GPU overlay asks for a GPU, tolerates GPU nodes and spreads its workers over the GPUs
+(--egl-device all, workers a multiple of nvidia.com/gpu); the Dockerfile's EXPOSE, ENV and
 HEALTHCHECK and compose.yaml agree; the Job's flags are voxelize-load's and it targets the
 headless Service.
 """
@@ -200,6 +201,10 @@ def main():
         tolerates = any(t.get("key") == "nvidia.com/gpu" for t in pod.get("tolerations", []))
         if overlay == "nvidia-gpu":
             check(gpu == 1 and tolerates, "nvidia-gpu: asks for one GPU and tolerates GPU nodes")
+            workers = int(effective["workers"])
+            check(effective.get("egl-device") == "all" and gpu and workers % int(gpu) == 0,
+                  "nvidia-gpu: --egl-device all with workers (%d) a multiple of the GPUs asked for (%s)"
+                  % (workers, gpu))
         else:
             check(gpu is None, "cpu: asks for no GPU")
             check(effective.get("backend") == "cpu", "cpu: the CPU backend")

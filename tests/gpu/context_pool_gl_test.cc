@@ -12,8 +12,10 @@
 #include <gtest/gtest.h>
 
 #include "io/mesh_loading.h"
+#include "gpu/gl/egl_display.h"
 #include "gpu/gl/gl_slice_backend.h"
 #include "tests/gpu/context_pool_test_util.h"
+#include "tests/support/test_egl_device.h"
 
 namespace voxel::gpu {
 namespace {
@@ -27,6 +29,7 @@ ContextPoolOptions GlPool(size_t workers) {
   ContextPoolOptions options;
   options.workers = workers;
   options.backend.kind = BackendKind::kGl;
+  options.backend.egl_device = TestEglDevice();
   return options;
 }
 
@@ -36,6 +39,7 @@ class ContextPoolGlTest : public ::testing::Test {
     // The sequential oracle: one more GL context, on the test's own thread.
     BackendOptions gl;
     gl.kind = BackendKind::kGl;
+    gl.egl_device = TestEglDevice();
     StatusOr<std::unique_ptr<SliceBackend>> backend = CreateBackend(gl);
     if (!backend.ok()) GTEST_SKIP() << "no EGL device: " << backend.status().ToString();
     reference_ = std::make_unique<Voxelizer>(std::move(backend).value());
@@ -74,6 +78,7 @@ TEST_F(ContextPoolGlTest, UnavailableJobRebuildsTheContextAndTheNextJobMatches) 
   options.make_backend = [=]() -> StatusOr<std::unique_ptr<SliceBackend>> {
     BackendOptions gl;
     gl.kind = BackendKind::kGl;
+    gl.egl_device = TestEglDevice();
     ASSIGN_OR_RETURN(std::unique_ptr<SliceBackend> inner, CreateBackend(gl));
     return std::unique_ptr<SliceBackend>(
         std::make_unique<FlakyBackend>(std::move(inner), failures_left, begun));
@@ -140,6 +145,62 @@ TEST_F(ContextPoolGlTest, DestroyingThePoolWithQueuedJobsEndsEveryFuture) {
     }
   }
   std::printf("[ shutdown ] %d finished, %d cancelled\n", ok, cancelled);
+}
+
+// "all" spreads the workers over the hardware devices, or over the software device where there
+// is none (on CI: both workers on llvmpipe's one device). Two leases that wait for each other can
+// only meet on two different workers, so both workers run a job.
+TEST_F(ContextPoolGlTest, EglDeviceAllPutsEveryWorkerOnADeviceAndEveryWorkerRunsJobs) {
+  ContextPoolOptions options = GlPool(2);
+  options.backend.egl_device = "all";
+  StatusOr<std::vector<BackendOptions>> spread = WorkerBackendOptions(options.backend, 2);
+  ASSERT_TRUE(spread.ok()) << spread.status().ToString();
+  std::unique_ptr<ContextPool> pool = CreateOrSkip(options);
+  ASSERT_TRUE(pool);
+
+  auto arrived = std::make_shared<std::atomic<int>>(0);
+  auto meet = [arrived](Voxelizer&) -> Status {
+    arrived->fetch_add(1);
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    while (arrived->load() < 2) {
+      if (std::chrono::steady_clock::now() > deadline) return DeadlineExceeded("the other lease never ran");
+      std::this_thread::sleep_for(1ms);
+    }
+    return Status::Ok();
+  };
+  auto a = pool->Lease(meet);
+  auto b = pool->Lease(meet);
+  EXPECT_TRUE(GetOrDie(a, "first lease", 60s).ok());
+  EXPECT_TRUE(GetOrDie(b, "second lease", 60s).ok());
+
+  const std::vector<ContextPool::WorkerInfo> workers = pool->WorkerInfos();
+  ASSERT_EQ(workers.size(), 2u);
+  for (size_t i = 0; i < workers.size(); ++i) {
+    EXPECT_EQ(workers[i].jobs, 1u) << i;
+    const std::string device = " [egl device " + (*spread)[i].egl_device + "]";
+    EXPECT_EQ(workers[i].renderer.rfind("gl: ", 0), 0u) << workers[i].renderer;
+    EXPECT_NE(workers[i].renderer.find(device), std::string::npos) << workers[i].renderer;
+  }
+
+  // And the voxels are those of one context.
+  const PoolJob job = testing::AnalyticPoolJobs()[0];
+  testing::ExpectConcurrentEqualsSequential(*pool, {job}, testing::RunSequentially(*reference_, {job}),
+                                            /*threads=*/2, /*rounds=*/2);
+}
+
+TEST_F(ContextPoolGlTest, DeviceListNamingAMissingDeviceFailsBeforeAnyWorkerStarts) {
+  StatusOr<std::vector<EglDeviceInfo>> devices = ListEglDevices();
+  ASSERT_TRUE(devices.ok()) << devices.status().ToString();  // the oracle's context was possible
+  const std::string missing = std::to_string(devices->size());
+  ContextPoolOptions options = GlPool(2);
+  options.backend.egl_device = "0," + missing;
+  StatusOr<std::unique_ptr<ContextPool>> pool = ContextPool::Create(options);
+  ASSERT_FALSE(pool.ok());
+  EXPECT_EQ(pool.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(pool.status().message().find("egl_device: device " + missing + " in '0," + missing +
+                                         "' is out of range"),
+            std::string::npos)
+      << pool.status().ToString();
 }
 
 }  // namespace

@@ -288,5 +288,78 @@ TEST(ContextPoolTest, LeaseRunsOnAWorkerThreadAndExceptionsBecomeInternal) {
   EXPECT_EQ(pool->rebuilds(), 0u);
 }
 
+TEST(EglDeviceChoiceTest, SingleChoicesAllAndListsOfDistinctIndices) {
+  for (const char* one : {"auto", "hardware", "software", "0", "12"}) {
+    StatusOr<EglDeviceChoice> c = ParseEglDeviceChoice(one);
+    ASSERT_TRUE(c.ok()) << one << ": " << c.status().ToString();
+    EXPECT_EQ(c->kind, EglDeviceChoice::Kind::kOne) << one;
+  }
+  StatusOr<EglDeviceChoice> all = ParseEglDeviceChoice("all");
+  ASSERT_TRUE(all.ok());
+  EXPECT_EQ(all->kind, EglDeviceChoice::Kind::kAll);
+  StatusOr<EglDeviceChoice> list = ParseEglDeviceChoice("2,0,1");
+  ASSERT_TRUE(list.ok()) << list.status().ToString();
+  EXPECT_EQ(list->kind, EglDeviceChoice::Kind::kList);
+  EXPECT_EQ(list->indices, (std::vector<int>{2, 0, 1}));
+}
+
+TEST(EglDeviceChoiceTest, BadListsAreInvalidArgumentSayingWhatIsWrong) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"", "egl_device: empty"},
+      {"0,x", "egl_device: 'x' is not a device index"},
+      {"0,,1", "egl_device: '' is not a device index"},
+      {"0,", "egl_device: '' is not a device index"},
+      {"-1", "egl_device: '-1' is not a device index"},
+      {"gpu0", "egl_device: 'gpu0' is not a device index"},
+      {"1,0,1", "egl_device: device 1 is listed twice in '1,0,1'"},
+      {"ALL", "egl_device: 'ALL' is not a device index"},
+  };
+  for (const auto& [text, message] : cases) {
+    StatusOr<EglDeviceChoice> c = ParseEglDeviceChoice(text);
+    ASSERT_FALSE(c.ok()) << "'" << text << "'";
+    EXPECT_EQ(c.status().code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(c.status().message().rfind(message, 0), 0u) << "'" << text << "' -> " << c.status().message();
+  }
+}
+
+// Neither the CPU backend nor a single choice asks EGL anything: every worker as configured.
+TEST(WorkerBackendOptionsTest, CpuBackendAndSingleChoicesGiveEveryWorkerTheSameOptions) {
+  for (const auto& [kind, device] : std::vector<std::pair<BackendKind, std::string>>{
+           {BackendKind::kCpu, "all"}, {BackendKind::kCpu, "0,5"}, {BackendKind::kGl, "software"},
+           {BackendKind::kAuto, "auto"}, {BackendKind::kGl, "3"}}) {
+    BackendOptions options;
+    options.kind = kind;
+    options.egl_device = device;
+    StatusOr<std::vector<BackendOptions>> spread = WorkerBackendOptions(options, 3);
+    ASSERT_TRUE(spread.ok()) << device << ": " << spread.status().ToString();
+    ASSERT_EQ(spread->size(), 3u);
+    for (const BackendOptions& worker : *spread) {
+      EXPECT_EQ(worker.kind, kind);
+      EXPECT_EQ(worker.egl_device, device);
+    }
+  }
+  BackendOptions bad;
+  bad.kind = BackendKind::kCpu;
+  bad.egl_device = "0,0";
+  EXPECT_EQ(WorkerBackendOptions(bad, 2).status().code(), StatusCode::kInvalidArgument);
+  ContextPoolOptions pool = CpuPool(2);
+  pool.backend.egl_device = "0,x";
+  EXPECT_EQ(ContextPool::Create(pool).status().code(), StatusCode::kInvalidArgument);
+}
+
+TEST(ContextPoolTest, WorkerInfosCountTheJobsEachWorkerTook) {
+  std::unique_ptr<ContextPool> pool = CreateOrDie(CpuPool(1));
+  ASSERT_TRUE(pool);
+  const PoolJob job = AnalyticPoolJobs()[0];
+  for (int i = 0; i < 3; ++i) {
+    auto f = pool->Submit(job.mesh, job.grid, job.options);
+    ASSERT_TRUE(GetOrDie(f, "job").ok());
+  }
+  const std::vector<ContextPool::WorkerInfo> workers = pool->WorkerInfos();
+  ASSERT_EQ(workers.size(), 1u);
+  EXPECT_EQ(workers[0].renderer, "cpu");
+  EXPECT_EQ(workers[0].jobs, 3u);
+}
+
 }  // namespace
 }  // namespace voxel::gpu

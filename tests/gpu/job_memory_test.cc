@@ -39,9 +39,12 @@ TEST(JobMemoryTest, SweepEstimateBoundsWhatTheSweepAllocatesWithin2AndAHalfTimes
       grid_options.resolution = resolution;
       StatusOr<Grid> grid = FitGrid(TriangleBounds(c.mesh), grid_options);
       ASSERT_TRUE(grid.ok());
-      for (unsigned threads : {1u, 2u}) {
+      // The default runs of slabs (one at these sizes) and many short runs (as huge grids are).
+      for (const auto [threads, runs] : {std::pair{1u, kSweepRunCrossings}, std::pair{2u, kSweepRunCrossings},
+                                         std::pair{2u, uint64_t(20000)}}) {
         auto backend = std::make_unique<CpuSliceBackend>(threads);
         CpuSliceBackend* cpu = backend.get();
+        cpu->set_run_crossings(runs);
         Voxelizer voxelizer(std::move(backend));
         CancelToken never;
         StatusOr<VoxelizeStats> stats = voxelizer.VoxelizeSlabs(
@@ -50,9 +53,10 @@ TEST(JobMemoryTest, SweepEstimateBoundsWhatTheSweepAllocatesWithin2AndAHalfTimes
         ASSERT_TRUE(stats.ok()) << stats.status().ToString();
         const uint64_t allocated = cpu->last_sweep_bytes();
         const uint64_t estimate =
-            EstimateEngineBytes(c.mesh, grid.value(), VoxelizeOptions(), {true, threads});
+            EstimateEngineBytes(c.mesh, grid.value(), VoxelizeOptions(), {true, threads, runs});
         SCOPED_TRACE(std::string(c.name) + " at " + std::to_string(resolution) + ", " +
-                     std::to_string(threads) + " threads: allocated " + std::to_string(allocated) +
+                     std::to_string(threads) + " threads, runs of " + std::to_string(runs) +
+                     " crossings: allocated " + std::to_string(allocated) +
                      " B, estimated " + std::to_string(estimate) + " B");
         EXPECT_GT(allocated, 0u);
         EXPECT_GE(estimate, allocated);

@@ -1,11 +1,13 @@
 """The CLI's .npy, .npz and .vdb outputs read back by numpy and by OpenVDB's Python module
 (Debian's python3-numpy, python3-openvdb), compared voxel for voxel with its raw output (whose
 layout io_tests check with a reader of their own) on grids that are neither cubic nor at the
-origin.
+origin. The .npy, .nrrd and .png written slab by slab (no whole-volume output beside them) are
+the files the whole-volume path writes; the .nrrd is read as pynrrd + its header would.
 
 usage: numpy_vdb_readback_test.py VOXELIZE_BINARY DATA_DIR
 """
 import json
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -30,6 +32,28 @@ def voxelize(mesh: Path, out: Path, *flags: str) -> dict:
     nx, ny, nz = sidecar["dims"]
     raw = np.fromfile(out.with_suffix(".raw"), np.uint8).reshape(nz, ny, nx).transpose(2, 1, 0)
     return {"volume": raw, "origin": np.array(sidecar["origin"]), "voxel_size": sidecar["voxel_size"]}
+
+
+def read_nrrd(path: Path):
+    """A raw uint8 NRRD as a reader honouring the header sees it: the first of "sizes" is the
+    fastest axis, and "space directions" say which world axis each one is. Returns the samples
+    indexed [x, y, z] and the space origin."""
+    data = path.read_bytes()
+    end = data.index(b"\n\n")
+    lines = data[:end].decode().split("\n")
+    assert lines[0] == "NRRD0004", lines[0]
+    fields = dict(line.split(": ", 1) for line in lines[1:] if line and not line.startswith("#"))
+    assert fields["type"] in ("uint8", "unsigned char") and fields["encoding"] == "raw", fields
+    sizes = [int(n) for n in fields["sizes"].split()]
+    directions = [np.array([float(c) for c in d.strip("()").split(",")])
+                  for d in fields["space directions"].split()]
+    samples = np.frombuffer(data[end + 2:], np.uint8).reshape(sizes[::-1]).transpose(2, 1, 0)
+    world_axes = [int(np.flatnonzero(d)[0]) for d in directions]  # of nrrd axes 0, 1, 2
+    assert sorted(world_axes) == [0, 1, 2], directions
+    for d, axis in zip(directions, world_axes):
+        assert np.count_nonzero(d) == 1 and d[axis] > 0, directions
+    origin = np.array([float(c) for c in fields["space origin"].strip("()").split(",")])
+    return np.moveaxis(samples, [0, 1, 2], world_axes), origin, directions
 
 
 class ReadBack(unittest.TestCase):
@@ -102,6 +126,44 @@ class ReadBack(unittest.TestCase):
         self.assertTrue(np.all(union >= surface_only["volume"]), "the union holds the surface")
         self.assertLess(grid.activeVoxelCount(), int(union.sum()), "and more than the surface")
         self.assertEqual(len(pyopenvdb.readAllGridMetadata(str(self.out.with_suffix(".vdb")))), 2)
+
+    def test_streamed_npy_nrrd_and_png_are_the_whole_volume_files(self):
+        mesh, flags = DATA / "bunny.obj", ("-r", "70", "--padding", "1")
+        truth = voxelize(mesh, self.out, *flags)  # .raw beside them: the whole-volume path
+        whole = Path(self.dir.name) / "whole"
+        subprocess.run([VOXELIZE, str(mesh), "--local", "-o", str(whole.with_suffix(".nrrd")),
+                        "-o", str(whole.with_suffix(".png")), "-o", str(self.out.with_suffix(".raw")),
+                        *flags], check=True, capture_output=True, text=True)
+        streamed = Path(self.dir.name) / "streamed"
+        # Only streaming formats: written slab by slab as the engine makes them.
+        subprocess.run([VOXELIZE, str(mesh), "--local", "--quiet",
+                        *(a for e in (".npy", ".nrrd", ".png") for a in ("-o", str(streamed.with_suffix(e)))),
+                        *flags], check=True, capture_output=True, text=True)
+        self.assertEqual(streamed.with_suffix(".npy").read_bytes(), self.out.with_suffix(".npy").read_bytes())
+        self.assertEqual(streamed.with_suffix(".png").read_bytes(), whole.with_suffix(".png").read_bytes())
+        self.assertEqual(streamed.with_suffix(".nrrd").read_bytes(), whole.with_suffix(".nrrd").read_bytes())
+        volume, origin, directions = read_nrrd(streamed.with_suffix(".nrrd"))
+        self.assertNotEqual(len(set(volume.shape)), 1, "the grid must not be cubic")
+        self.assertTrue(np.array_equal(volume, truth["volume"]))
+        size = truth["voxel_size"]
+        self.assertTrue(np.allclose(origin, truth["origin"] + 0.5 * size, rtol=0, atol=1e-12))
+        self.assertEqual([float(np.max(d)) for d in directions], [size] * 3)
+
+    @unittest.skipUnless(shutil.which("teem-unu"), "teem's unu (Debian's teem-apps) is not installed")
+    def test_teem_permutes_the_nrrd_back_to_the_raw_layout(self):
+        mesh, flags = DATA / "teapot.obj", ("-r", "50")
+        truth = voxelize(mesh, self.out, *flags)
+        nrrd = self.out.with_suffix(".nrrd")
+        subprocess.run([VOXELIZE, str(mesh), "--local", "--quiet", "-o", str(nrrd), *flags], check=True)
+        permuted = Path(self.dir.name) / "xfast.nrrd"
+        subprocess.run(["teem-unu", "permute", "-i", str(nrrd), "-p", "2", "1", "0", "-o", str(permuted)],
+                       check=True)
+        volume, origin, directions = read_nrrd(permuted)  # now x fastest, diagonal directions
+        self.assertEqual([int(np.flatnonzero(d)[0]) for d in directions], [0, 1, 2])
+        self.assertTrue(np.array_equal(volume, truth["volume"]))
+        self.assertTrue(np.allclose(origin, truth["origin"] + 0.5 * truth["voxel_size"], rtol=0, atol=1e-12))
+        data = permuted.read_bytes()
+        self.assertEqual(data[data.index(b"\n\n") + 2:], self.out.with_suffix(".raw").read_bytes())
 
 
 if __name__ == "__main__":

@@ -123,6 +123,24 @@ TEST(VdbWriterTest, ASolidBlockIsStoredAsTilesNotLeaves) {
   EXPECT_LT(ReadAll(file.path).size(), 65536u) << "a solid block must not be written densely";
 }
 
+// The file NumPy's format 1.0 gives for `volume` as uint8 of shape (nx, ny, nz), C order: the
+// bytes WriteNpy has always written, built here from the format's description.
+std::string ExpectedNpy(const BitVolume& volume) {
+  const glm::uvec3 d = volume.dims();
+  std::string dict = "{'descr': '|u1', 'fortran_order': False, 'shape': (" + std::to_string(d.x) +
+                     ", " + std::to_string(d.y) + ", " + std::to_string(d.z) + "), }";
+  while ((10 + dict.size() + 1) % 64 != 0) dict += ' ';  // the data starts 64-byte aligned
+  dict += '\n';
+  std::string file = std::string("\x93NUMPY\x01\x00", 8);
+  file += char(dict.size() & 0xff);
+  file += char(dict.size() >> 8);
+  file += dict;
+  for (uint32_t x = 0; x < d.x; ++x)
+    for (uint32_t y = 0; y < d.y; ++y)
+      for (uint32_t z = 0; z < d.z; ++z) file += char(volume.Get(x, y, z) ? 1 : 0);
+  return file;
+}
+
 TEST(NpyWriterTest, HeaderAndBytesFollowNumPysFormat) {
   const glm::uvec3 dims(5, 70, 9);
   const BitVolume volume = testing::RandomVolume(dims, 11, 0.4);
@@ -148,6 +166,29 @@ TEST(NpyWriterTest, HeaderAndBytesFollowNumPysFormat) {
         mismatches += value != (volume.Get(x, y, z) ? 1 : 0);
       }
   EXPECT_EQ(mismatches, 0u);
+  EXPECT_TRUE(bytes == ExpectedNpy(volume));
+}
+
+// Streamed slab by slab, the file is byte for byte the one above, across word boundaries of y.
+TEST(NpyWriterTest, StreamedSlabsWriteTheSameBytes) {
+  for (const glm::uvec3 dims : {glm::uvec3(5, 70, 9), glm::uvec3(45, 70, 37), glm::uvec3(1, 1, 1),
+                                glm::uvec3(3, 64, 2)}) {
+    SCOPED_TRACE(std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" + std::to_string(dims.z));
+    const BitVolume volume = testing::RandomVolume(dims, 12, 0.4);
+    ScopedPath file("streamed.npy");
+    StatusOr<NpyStreamWriter> writer = NpyStreamWriter::Create(file.path, OffsetGrid(dims));
+    ASSERT_TRUE(writer.ok()) << writer.status().ToString();
+    for (uint32_t x = 0; x < dims.x; ++x) {
+      BitVolume slab(glm::uvec3(1, dims.y, dims.z));
+      for (uint32_t z = 0; z < dims.z; ++z)
+        for (uint32_t y = 0; y < dims.y; ++y)
+          if (volume.Get(x, y, z)) slab.Set(0, y, z);
+      ASSERT_TRUE(writer->AddSlab(slab).ok());
+    }
+    EXPECT_TRUE(ReadAll(file.path).empty()) << "nothing under the final name before Finish";
+    ASSERT_TRUE(writer->Finish().ok());
+    EXPECT_TRUE(ReadAll(file.path) == ExpectedNpy(volume));
+  }
 }
 
 TEST(NpyWriterTest, SmallFloatArraysHaveTheirShapes) {

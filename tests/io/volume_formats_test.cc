@@ -11,9 +11,11 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <glm/vec4.hpp>
 #include <glm/vector_relational.hpp>
 #include <map>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -21,6 +23,7 @@
 #include "io/nrrd_writer.h"
 #include "io/png_preview.h"
 #include "io/raw_writer.h"
+#include "io/volume_stream_writer.h"
 #include "io/vox_writer.h"
 #include "tests/common/random_volume.h"
 
@@ -300,7 +303,7 @@ TEST(VoxTest, EmptyVolumeStillTilesTheGrid) {
   EXPECT_EQ(read->Count(), 0u);
 }
 
-// --- .nrrd: header lines, then x-fastest bytes --------------------------------------------------
+// --- .nrrd: header lines, then bytes in slab order (z fastest) --------------------------------------------------
 
 std::vector<double> Numbers(const std::string& text) {
   std::vector<double> out;
@@ -335,44 +338,112 @@ BitVolume FromXFastest(std::string_view samples, glm::uvec3 d, std::string* erro
   return volume;
 }
 
-TEST(NrrdTest, RoundTripKeepsEveryVoxelAndThePlacement) {
-  const glm::uvec3 dims(37, 20, 9);
-  const BitVolume volume = TestVolume(dims, 3);
-  const Grid grid = TestGrid(dims);
-  ScopedPath file("volume.nrrd");
-  ASSERT_TRUE(io::WriteNrrd(file.path, volume, grid).ok());
-  const std::string bytes = ReadAll(file.path);
-  ASSERT_EQ(bytes.rfind("NRRD0004\n", 0), 0u);
-  const size_t end = bytes.find("\n\n");
-  ASSERT_NE(end, std::string::npos);
+// A NRRD reader's rules (teem's format description): header lines "key: value" up to a blank
+// line, the first axis of "sizes" fastest in the data, and sample (i0, i1, i2) at
+// origin + i0 * dir0 + i1 * dir1 + i2 * dir2. Each direction must be +s along one world axis
+// (what a reader with a diagonal or permuted frame sees); the voxels come back in world axes.
+struct NrrdRead {
   std::map<std::string, std::string> fields;
-  size_t pos = bytes.find('\n') + 1;
-  while (pos <= end) {
+  BitVolume volume;
+  glm::dvec3 first_center{0};
+};
+
+StatusOr<NrrdRead> ReadNrrd(const std::string& bytes, double s) {
+  if (bytes.rfind("NRRD0004\n", 0) != 0) return InvalidArgument("no NRRD0004 magic");
+  const size_t end = bytes.find("\n\n");
+  if (end == std::string::npos) return InvalidArgument("no blank line after the header");
+  NrrdRead read;
+  for (size_t pos = bytes.find('\n') + 1; pos <= end;) {
     const size_t eol = bytes.find('\n', pos);
     const std::string line = bytes.substr(pos, eol - pos);
     pos = eol + 1;
     if (line.empty() || line[0] == '#') continue;
     const size_t colon = line.find(": ");
-    ASSERT_NE(colon, std::string::npos) << line;
-    fields[line.substr(0, colon)] = line.substr(colon + 2);
+    if (colon == std::string::npos) return InvalidArgument("bad header line '" + line + "'");
+    read.fields[line.substr(0, colon)] = line.substr(colon + 2);
   }
-  EXPECT_EQ(fields["type"], "uint8");
-  EXPECT_EQ(fields["dimension"], "3");
-  EXPECT_EQ(fields["encoding"], "raw");
-  EXPECT_EQ(fields["kinds"], "domain domain domain");
-  EXPECT_EQ(fields["space dimension"], "3");
-  EXPECT_EQ(Numbers(fields["sizes"]), (std::vector<double>{37, 20, 9}));
-  const double s = grid.voxel_size;
-  EXPECT_EQ(Numbers(fields["space directions"]), (std::vector<double>{s, 0, 0, 0, s, 0, 0, 0, s}));
-  // The first sample sits at the center of voxel (0,0,0).
-  const std::vector<double> origin = Numbers(fields["space origin"]);
-  ASSERT_EQ(origin.size(), 3u);
-  for (int a = 0; a < 3; ++a) EXPECT_DOUBLE_EQ(origin[a], grid.origin[a] + 0.5 * s);
+  const std::vector<double> sizes = Numbers(read.fields["sizes"]);
+  const std::vector<double> directions = Numbers(read.fields["space directions"]);
+  const std::vector<double> origin = Numbers(read.fields["space origin"]);
+  if (sizes.size() != 3 || directions.size() != 9 || origin.size() != 3)
+    return InvalidArgument("sizes, space directions or space origin malformed");
+  int world_axis[3];  // of each NRRD axis
+  glm::uvec3 dims(0);
+  for (int a = 0; a < 3; ++a) {
+    world_axis[a] = -1;
+    for (int w = 0; w < 3; ++w) {
+      const double c = directions[size_t(3 * a + w)];
+      if (c == 0.0) continue;
+      if (c != s || world_axis[a] >= 0) return InvalidArgument("a direction is not +s along one axis");
+      world_axis[a] = w;
+    }
+    if (world_axis[a] < 0 || dims[world_axis[a]] != 0) return InvalidArgument("axes do not map 1:1");
+    dims[world_axis[a]] = uint32_t(sizes[size_t(a)]);
+  }
+  read.first_center = glm::dvec3(origin[0], origin[1], origin[2]);
+  const std::string_view samples = std::string_view(bytes).substr(end + 2);
+  const size_t n0 = size_t(sizes[0]), n1 = size_t(sizes[1]);
+  if (samples.size() != n0 * n1 * size_t(sizes[2]))
+    return InvalidArgument("expected " + std::to_string(n0 * n1 * size_t(sizes[2])) +
+                           " samples, got " + std::to_string(samples.size()));
+  read.volume = BitVolume(dims);
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const size_t index[3] = {i % n0, i / n0 % n1, i / (n0 * n1)};
+    glm::uvec3 voxel;
+    for (int a = 0; a < 3; ++a) voxel[world_axis[a]] = uint32_t(index[a]);
+    const uint8_t sample = uint8_t(samples[i]);
+    if (sample > 1) return InvalidArgument("sample is neither 0 nor 1");
+    if (sample == 1) read.volume.Set(voxel.x, voxel.y, voxel.z);
+  }
+  return read;
+}
 
-  std::string error;
-  const BitVolume read = FromXFastest(std::string_view(bytes).substr(end + 2), dims, &error);
-  EXPECT_EQ(error, "");
-  EXPECT_TRUE(SameVoxels(read, volume));
+// Hands `volume` to `writer` one x slab at a time, as the engine does.
+template <typename Writer>
+Status StreamSlabs(const BitVolume& volume, Writer& writer) {
+  const glm::uvec3 d = volume.dims();
+  for (uint32_t x = 0; x < d.x; ++x) {
+    BitVolume slab(glm::uvec3(1, d.y, d.z));
+    for (uint32_t z = 0; z < d.z; ++z)
+      for (uint32_t y = 0; y < d.y; ++y)
+        if (volume.Get(x, y, z)) slab.Set(0, y, z);
+    RETURN_IF_ERROR(writer.AddSlab(slab));
+  }
+  return writer.Finish();
+}
+
+TEST(NrrdTest, RoundTripKeepsEveryVoxelAndThePlacementOnNonCubicGrids) {
+  for (const glm::uvec3 dims : {glm::uvec3(37, 20, 9), glm::uvec3(45, 70, 37), glm::uvec3(1, 1, 1)}) {
+    for (const bool streamed : {false, true}) {
+      SCOPED_TRACE(std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
+                   std::to_string(dims.z) + (streamed ? " streamed" : " whole"));
+      const BitVolume volume = TestVolume(dims, 3);
+      const Grid grid = TestGrid(dims);
+      ScopedPath file("volume.nrrd");
+      if (streamed) {
+        StatusOr<io::NrrdStreamWriter> writer = io::NrrdStreamWriter::Create(file.path, grid);
+        ASSERT_TRUE(writer.ok()) << writer.status().ToString();
+        EXPECT_FALSE(Exists(file.path)) << "nothing under the final name before Finish";
+        ASSERT_TRUE(StreamSlabs(volume, *writer).ok());
+      } else {
+        ASSERT_TRUE(io::WriteNrrd(file.path, volume, grid).ok());
+      }
+      StatusOr<NrrdRead> read = ReadNrrd(ReadAll(file.path), grid.voxel_size);
+      ASSERT_TRUE(read.ok()) << read.status().ToString();
+      EXPECT_EQ(read->fields["type"], "uint8");
+      EXPECT_EQ(read->fields["dimension"], "3");
+      EXPECT_EQ(read->fields["encoding"], "raw");
+      EXPECT_EQ(read->fields["kinds"], "domain domain domain");
+      EXPECT_EQ(read->fields["space dimension"], "3");
+      // Slab order: z is the fastest (first) axis, x the slowest.
+      EXPECT_EQ(Numbers(read->fields["sizes"]), (std::vector<double>{double(dims.z), double(dims.y), double(dims.x)}));
+      const double s = grid.voxel_size;
+      EXPECT_EQ(Numbers(read->fields["space directions"]), (std::vector<double>{0, 0, s, 0, s, 0, s, 0, 0}));
+      // The first sample sits at the center of voxel (0,0,0).
+      for (int a = 0; a < 3; ++a) EXPECT_DOUBLE_EQ(read->first_center[a], grid.origin[a] + 0.5 * s);
+      EXPECT_TRUE(SameVoxels(read->volume, volume));
+    }
+  }
 }
 
 // --- .raw + .raw.json ----------------------------------------------------------------------------
@@ -509,6 +580,135 @@ TEST(PngPreviewTest, LongVolumeIsPooledAndKeepsThinFeatures) {
   EXPECT_FALSE(Is(image.at(1501 / 3, (8 - 1 - 5) / 3), io::kPreviewEmptyRgb));  // rows: +y up
 }
 
+// The preview as png_preview.h describes it, worked out voxel by voxel from the whole volume:
+// the algorithm the writer had before it took slabs (whole-volume projections, then pooling),
+// kept here as the reference for the streamed writer's bytes.
+struct ReferencePanel {
+  uint32_t width, height, range;
+  bool slice;
+  std::vector<uint32_t> depth;  // row-major, UINT32_MAX where the ray meets nothing
+};
+
+ReferencePanel Projection(uint32_t width, uint32_t height, uint32_t range, bool slice,
+                          const std::function<int64_t(uint32_t col, uint32_t row)>& depth) {
+  ReferencePanel p{width, height, range, slice, std::vector<uint32_t>(size_t(width) * height)};
+  for (uint32_t row = 0; row < height; ++row)
+    for (uint32_t col = 0; col < width; ++col) {
+      const int64_t at = depth(col, row);
+      p.depth[size_t(row) * width + col] = at < 0 ? UINT32_MAX : uint32_t(at);
+    }
+  return p;
+}
+
+ReferencePanel Pooled(const ReferencePanel& in, uint32_t k) {
+  ReferencePanel out{(in.width + k - 1) / k, (in.height + k - 1) / k, in.range, in.slice, {}};
+  out.depth.assign(size_t(out.width) * out.height, UINT32_MAX);
+  for (uint32_t row = 0; row < in.height; ++row)
+    for (uint32_t col = 0; col < in.width; ++col) {
+      uint32_t& o = out.depth[size_t(row / k) * out.width + col / k];
+      o = std::min(o, in.depth[size_t(row) * in.width + col]);
+    }
+  return out;
+}
+
+std::string ReferencePreviewPng(const BitVolume& v) {
+  const glm::uvec3 d = v.dims();
+  const uint32_t room = 2048 - 2, longest = std::max({d.x, d.y, d.z});
+  auto cells = [&](uint32_t k) {
+    auto n = [k](uint32_t axis) { return uint64_t((axis + k - 1) / k); };
+    return std::max(n(d.x) + std::max(n(d.x), n(d.z)), n(d.y) + std::max(n(d.y), n(d.z)));
+  };
+  uint32_t scale = 1, k = 1;
+  if (cells(1) <= room) {
+    scale = std::clamp<uint32_t>((256 + longest - 1) / longest, 1, uint32_t(room / cells(1)));
+  } else {
+    while (cells(k) > room) ++k;
+  }
+  auto first = [](uint32_t n, const std::function<bool(uint32_t)>& solid) -> int64_t {
+    for (uint32_t i = 0; i < n; ++i)
+      if (solid(i)) return i;
+    return -1;
+  };
+  const ReferencePanel front = Pooled(Projection(d.x, d.y, d.z, false, [&](uint32_t x, uint32_t row) {
+    return first(d.z, [&](uint32_t i) { return v.Get(x, d.y - 1 - row, d.z - 1 - i); });
+  }), k);
+  const ReferencePanel side = Pooled(Projection(d.z, d.y, d.x, false, [&](uint32_t z, uint32_t row) {
+    return first(d.x, [&](uint32_t x) { return v.Get(x, d.y - 1 - row, z); });
+  }), k);
+  const ReferencePanel top = Pooled(Projection(d.x, d.z, d.y, false, [&](uint32_t x, uint32_t z) {
+    return first(d.y, [&](uint32_t i) { return v.Get(x, d.y - 1 - i, z); });
+  }), k);
+  const ReferencePanel slice = Pooled(Projection(d.x, d.y, 1, true, [&](uint32_t x, uint32_t row) {
+    return v.Get(x, d.y - 1 - row, d.z / 2) ? 0 : -1;
+  }), k);
+  const uint32_t col0 = std::max(front.width, top.width) * scale;
+  const uint32_t row0 = std::max(front.height, side.height) * scale;
+  const uint32_t width = col0 + 2 + std::max(side.width, slice.width) * scale;
+  const uint32_t height = row0 + 2 + std::max(top.height, slice.height) * scale;
+  std::vector<uint8_t> rgb(size_t(width) * height * 3, 255);
+  auto paint = [&](const ReferencePanel& p, uint32_t left, uint32_t top_row) {
+    for (uint32_t row = 0; row < p.height * scale; ++row)
+      for (uint32_t col = 0; col < p.width * scale; ++col) {
+        const uint32_t depth = p.depth[size_t(row / scale) * p.width + col / scale];
+        uint8_t* px = &rgb[(size_t(top_row + row) * width + left + col) * 3];
+        if (depth == UINT32_MAX || p.slice) {
+          std::memcpy(px, depth == UINT32_MAX ? io::kPreviewEmptyRgb : io::kPreviewSliceRgb, 3);
+          continue;
+        }
+        const double b = 1.0 - 0.7 * (p.range > 1 ? double(depth) / (p.range - 1) : 0.0);
+        const double full[3] = {255, 160, 50};
+        for (int c = 0; c < 3; ++c) px[c] = uint8_t(full[c] * b + 0.5);
+      }
+  };
+  paint(front, 0, 0);
+  paint(side, col0 + 2, 0);
+  paint(top, 0, row0 + 2);
+  paint(slice, col0 + 2, row0 + 2);
+  // Encoded as the writer encodes: libpng's simplified API, default settings.
+  ScopedPath file("reference.png");
+  png_image image;
+  std::memset(&image, 0, sizeof image);
+  image.version = PNG_IMAGE_VERSION;
+  image.width = width;
+  image.height = height;
+  image.format = PNG_FORMAT_RGB;
+  if (png_image_write_to_file(&image, file.path.c_str(), 0, rgb.data(), png_int_32(width * 3), nullptr) == 0)
+    return "libpng failed: " + std::string(image.message);
+  return ReadAll(file.path);
+}
+
+// Scaled (small), exact and pooled (k = 2 and 3) layouts, an empty volume and a single voxel.
+TEST(PngPreviewTest, StreamedSlabsGiveTheBytesOfTheWholeVolumeAlgorithm) {
+  struct Case {
+    glm::uvec3 dims;
+    uint32_t seed;  // 0: one lone voxel, which pooling must keep
+  };
+  for (const Case& c : {Case{{37, 20, 9}, 5}, Case{{1, 1, 1}, 6}, Case{{45, 70, 37}, 7},
+                        Case{{300, 250, 200}, 8}, Case{{1100, 1000, 40}, 9}, Case{{3000, 8, 8}, 0}}) {
+    const glm::uvec3 d = c.dims;
+    SCOPED_TRACE(std::to_string(d.x) + "x" + std::to_string(d.y) + "x" + std::to_string(d.z));
+    BitVolume volume(d);
+    if (c.seed != 0) {
+      volume = TestVolume(d, c.seed);
+    } else {
+      volume.Set(1501, 5, 4);
+    }
+    const std::string reference = ReferencePreviewPng(volume);
+    ASSERT_EQ(reference.rfind("\x89PNG", 0), 0u) << reference;
+    ScopedPath streamed("streamed.png"), whole("whole.png");
+    StatusOr<io::PngPreviewStreamWriter> writer = io::PngPreviewStreamWriter::Create(streamed.path, TestGrid(d));
+    ASSERT_TRUE(writer.ok()) << writer.status().ToString();
+    ASSERT_TRUE(StreamSlabs(volume, *writer).ok());
+    EXPECT_TRUE(ReadAll(streamed.path) == reference) << "streamed bytes differ from the reference";
+    ASSERT_TRUE(io::WritePngPreview(whole.path, volume, TestGrid(d)).ok());
+    EXPECT_TRUE(ReadAll(whole.path) == reference) << "whole-volume bytes differ from the reference";
+  }
+  const glm::uvec3 d(6, 5, 4);
+  ScopedPath empty("empty.png");
+  ASSERT_TRUE(io::WritePngPreview(empty.path, BitVolume(d), TestGrid(d)).ok());
+  EXPECT_TRUE(ReadAll(empty.path) == ReferencePreviewPng(BitVolume(d)));
+}
+
 // --- format names, validation, failure paths -------------------------------------------------
 
 TEST(VolumeFormatsTest, FormatFromPathIsCaseInsensitive) {
@@ -613,6 +813,89 @@ TEST(VolumeFormatsTest, UnwritablePathsFailNamingThePathAndLeaveNoFile) {
     EXPECT_EQ(left, std::vector<std::string>{name}) << "temporaries left behind";
     std::filesystem::remove_all(dir);
     std::remove((dir + ".json").c_str());
+  }
+}
+
+// --- stream writers: slab by slab, without the volume ----------------------------------------
+
+constexpr io::VolumeFormat kStreaming[] = {io::VolumeFormat::kBinvox, io::VolumeFormat::kNrrd,
+                                           io::VolumeFormat::kNpy, io::VolumeFormat::kPng};
+
+bool IsStreaming(io::VolumeFormat format) {
+  return std::find(std::begin(kStreaming), std::end(kStreaming), format) != std::end(kStreaming);
+}
+
+TEST(VolumeFormatStreamTest, OnlyTheSlabOrderFormatsStream) {
+  const Grid grid = TestGrid(glm::uvec3(8));
+  for (io::VolumeFormat format : kAll) {
+    SCOPED_TRACE(std::string(io::FormatExtension(format)));
+    EXPECT_EQ(io::FormatStreams(format), IsStreaming(format));
+    ScopedPath file("stream" + std::string(io::FormatExtension(format)));
+    StatusOr<std::unique_ptr<io::VolumeStreamWriter>> writer =
+        io::CreateStreamWriter(file.path, format, grid);
+    EXPECT_EQ(writer.ok(), IsStreaming(format));
+    if (!writer.ok()) {
+      EXPECT_EQ(writer.status().code(), StatusCode::kInvalidArgument);
+    }
+    writer = InvalidArgument("dropped");  // an unfinished writer leaves nothing
+    EXPECT_FALSE(Exists(file.path));
+  }
+}
+
+TEST(VolumeFormatStreamTest, StreamedFilesAreTheFilesWriteVolumeWrites) {
+  for (const glm::uvec3 dims : {glm::uvec3(24), glm::uvec3(45, 70, 37), glm::uvec3(1)}) {
+    const Grid grid = TestGrid(dims);
+    const BitVolume volume = TestVolume(dims, 10);
+    for (io::VolumeFormat format : kStreaming) {
+      if (io::FormatNeedsCubicGrid(format) && (dims.x != dims.y || dims.y != dims.z)) continue;
+      SCOPED_TRACE(std::string(io::FormatExtension(format)) + " " + std::to_string(dims.x));
+      ScopedPath whole("whole" + std::string(io::FormatExtension(format)));
+      ScopedPath streamed("streamed" + std::string(io::FormatExtension(format)));
+      ASSERT_TRUE(io::WriteVolume(whole.path, format, volume, grid).ok());
+      StatusOr<std::unique_ptr<io::VolumeStreamWriter>> writer =
+          io::CreateStreamWriter(streamed.path, format, grid);
+      ASSERT_TRUE(writer.ok()) << writer.status().ToString();
+      ASSERT_TRUE(StreamSlabs(volume, **writer).ok());
+      EXPECT_TRUE(ReadAll(streamed.path) == ReadAll(whole.path));
+    }
+  }
+}
+
+TEST(VolumeFormatStreamTest, MisusedWritersRefuseWithInvalidArgumentAndLeaveNoFile) {
+  const Grid grid = TestGrid(glm::uvec3(5));
+  for (io::VolumeFormat format : kStreaming) {
+    SCOPED_TRACE(std::string(io::FormatExtension(format)));
+    const std::string name = std::to_string(getpid()) + "_misuse" + std::string(io::FormatExtension(format));
+    const std::string path = ::testing::TempDir() + name;
+    auto create = [&] {
+      StatusOr<std::unique_ptr<io::VolumeStreamWriter>> writer = io::CreateStreamWriter(path, format, grid);
+      EXPECT_TRUE(writer.ok()) << writer.status().ToString();
+      return std::move(writer).value();
+    };
+    {
+      std::unique_ptr<io::VolumeStreamWriter> writer = create();
+      for (const glm::uvec3 wrong : {glm::uvec3(1, 5, 4), glm::uvec3(1, 4, 5), glm::uvec3(2, 5, 5),
+                                     glm::uvec3(5, 5, 5), glm::uvec3(0)})
+        EXPECT_EQ(writer->AddSlab(BitVolume(wrong)).code(), StatusCode::kInvalidArgument);
+      for (int x = 0; x < 4; ++x) ASSERT_TRUE(writer->AddSlab(BitVolume(glm::uvec3(1, 5, 5))).ok());
+      EXPECT_EQ(writer->Finish().code(), StatusCode::kInvalidArgument) << "a slab is missing";
+      EXPECT_FALSE(Exists(path));
+    }
+    {
+      std::unique_ptr<io::VolumeStreamWriter> writer = create();
+      for (int x = 0; x < 5; ++x) ASSERT_TRUE(writer->AddSlab(BitVolume(glm::uvec3(1, 5, 5))).ok());
+      EXPECT_EQ(writer->AddSlab(BitVolume(glm::uvec3(1, 5, 5))).code(), StatusCode::kInvalidArgument)
+          << "one slab too many";
+      EXPECT_FALSE(Exists(path));
+    }
+    EXPECT_EQ(Leftovers(::testing::TempDir(), name), std::vector<std::string>{}) << "temporaries left";
+    // Create checks the grid before touching the disk.
+    Grid empty = grid;
+    empty.dims.y = 0;
+    EXPECT_EQ(io::CreateStreamWriter(path, format, empty).status().code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(io::CreateStreamWriter("/nonexistent_dir_for_test/x", format, grid).status().code(),
+              StatusCode::kNotFound);
+    EXPECT_EQ(Leftovers(::testing::TempDir(), name), std::vector<std::string>{});
   }
 }
 

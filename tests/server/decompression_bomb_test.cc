@@ -45,6 +45,31 @@ TEST(DecompressionBombTest, OverTheTriangleLimitItIsRefusedBeforeDecoding) {
   EXPECT_LT(took, 500ms);
 }
 
+// Under the triangle limit but over what the budget holds: the decode's memory (from the
+// header's counts) is asked of the budget before decoding, and refused at once.
+TEST(DecompressionBombTest, ADecodeOverTheMemoryBudgetIsRefusedBeforeDecoding) {
+  ServerConfig config = TestConfig(1);
+  config.memory_budget_bytes = uint64_t(256) << 20;
+  TestServer t = StartServer(config);
+  ASSERT_TRUE(t.server);
+  const Clock::time_point start = Clock::now();
+  StatusOr<client::RemoteResult> result = t.client->Voxelize(Bomb(), Resolution(32), 20s);
+  const auto took = Clock::now() - start;
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.status().code(), StatusCode::kResourceExhausted);
+  EXPECT_NE(result.status().message().find("decoding this mesh (" + std::to_string(kBombTriangles) +
+                                           " triangles)"),
+            std::string::npos)
+      << result.status().message();
+  EXPECT_NE(result.status().message().find("send a smaller mesh"), std::string::npos)
+      << "over the whole budget: not worth a retry";
+  EXPECT_LT(took, 500ms * kSlowdown);
+  // The hold is given back: a small mesh is served next.
+  StatusOr<client::RemoteResult> next = t.client->Voxelize(EncodeDraco(TestSphere()), Resolution(16), 30s);
+  ASSERT_TRUE(next.ok()) << next.status().ToString();
+  EXPECT_GT(next->volume.Count(), 0u);
+}
+
 #if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
 TEST(DecompressionBombTest, HealthAnswersWithinASecondWhileTwoBombsDecode) {
   ServerConfig config = TestConfig(1);

@@ -1,6 +1,11 @@
 // Health and draining of an in-process server: SERVING, then NOT_SERVING while in-flight calls
 // finish, new calls refused; and the drain timeout cancelling what is left.
+#include <atomic>
+#include <map>
+#include <mutex>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -56,6 +61,48 @@ TEST(DrainTest, DrainTimeoutCancelsWhatIsStillRunning) {
         << call->result->status().ToString();
   }
   EXPECT_EQ(gate->Begun(), 1);  // the queued job never ran
+}
+
+// Clients that keep calling through the whole drain (before it, while in-flight calls finish,
+// as the listener closes, after it) see OK or UNAVAILABLE, which they retry elsewhere; never
+// CANCELLED, which a batch would take for a failure. Repeated: the window is narrow.
+TEST(DrainTest, CallsAcrossTheWholeDrainNeverEndCancelled) {
+  const std::string sphere = EncodeDraco(TestSphere());
+  std::map<StatusCode, int> codes;
+  std::string messages;  // the first few of each failing code
+  for (int round = 0; round < 3; ++round) {
+    TestServer t = StartServer(TestConfig(2, 8));
+    ASSERT_TRUE(t.server);
+    std::atomic<bool> stop{false};
+    std::atomic<int> calls{0};
+    std::mutex mutex;
+    std::vector<std::thread> clients;
+    for (int c = 0; c < 4; ++c)
+      clients.emplace_back([&] {
+        // Each client its own channel: some connect while draining, some after the close.
+        auto channel = Connect(t.server->port());
+        client::VoxelizerClient client(channel);
+        while (!stop) {
+          StatusOr<client::RemoteResult> r = client.Voxelize(sphere, Resolution(24), 5s * kSlowdown);
+          ++calls;
+          std::lock_guard<std::mutex> lock(mutex);
+          if (++codes[r.status().code()] <= 3 && r.status().code() != StatusCode::kOk)
+            messages += r.status().ToString() + "\n";
+        }
+      });
+    ASSERT_TRUE(Eventually([&] { return calls >= 20; }));
+    t.server->Shutdown(std::chrono::steady_clock::now() + 10s);
+    std::this_thread::sleep_for(300ms);  // calls after the close: refused by the transport
+    stop = true;
+    for (std::thread& c : clients) c.join();
+  }
+  std::string seen;
+  for (const auto& [code, n] : codes) seen += std::string(StatusCodeName(code)) + "=" + std::to_string(n) + " ";
+  EXPECT_EQ(codes.count(StatusCode::kCancelled), 0u) << seen << messages;
+  for (const auto& [code, n] : codes)
+    EXPECT_TRUE(code == StatusCode::kOk || code == StatusCode::kUnavailable) << seen;
+  EXPECT_GT(codes[StatusCode::kOk], 0) << seen;
+  EXPECT_GT(codes[StatusCode::kUnavailable], 0) << seen;
 }
 
 TEST(DrainTest, IdleServerStopsAtOnce) {

@@ -385,8 +385,12 @@ TEST(FaultInjectionTest, ALostJobsReservationIsFreeWhenItsClientHearsTheOutcome)
   StatusOr<client::RemoteResult> lost = t.client->Voxelize(sphere, Resolution(48), 30s * kSlowdown);
   ASSERT_EQ(lost.status().code(), StatusCode::kUnavailable) << lost.status().ToString();
   ASSERT_TRUE(script->WaitBuilds(3)) << "the lost worker's rebuild must be under way";
-  EXPECT_NE(ScrapeMetrics(t.server->metrics_port()).find("voxelizer_memory_reserved_bytes 0\n"),
-            std::string::npos)
+  // The call's own share goes as the call finishes, which can be just after its client has the
+  // status; the rebuild stays held throughout, so reaching 0 shows it is not waited for.
+  EXPECT_TRUE(Eventually([&] {
+    return ScrapeMetrics(t.server->metrics_port()).find("voxelizer_memory_reserved_bytes 0\n") !=
+           std::string::npos;
+  }, 2s * kSlowdown))
       << "the lost job still holds memory while its worker rebuilds";
   // The retry runs on the other worker meanwhile.
   ExpectEngineResult(t, sphere, Resolution(48));

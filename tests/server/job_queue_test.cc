@@ -46,6 +46,28 @@ TEST(JobQueueTest, MemoryStaysReservedUntilTheTicketDies) {
   EXPECT_TRUE(queue.Admit(50).ok());
 }
 
+// What the workers keep between jobs is set aside: jobs and uploads share what is left, and a
+// job that would fit the whole budget but not the rest is refused for good (not "retry later").
+TEST(JobQueueTest, WorkersKeptMemoryIsSetAsideFromTheBudget) {
+  constexpr uint64_t M = uint64_t(1) << 20;
+  JobQueue queue(AdmissionLimits{10, 2, 100 * M, 30 * M});
+  bool retry_later = true;
+  auto too_big = queue.Admit(71 * M, &retry_later);
+  ASSERT_FALSE(too_big.ok());
+  EXPECT_FALSE(retry_later);
+  EXPECT_NE(too_big.status().message().find("30 MiB of it kept by the workers"), std::string::npos)
+      << too_big.status().message();
+  auto a = queue.Admit(50 * M);
+  ASSERT_TRUE(a.ok());
+  EXPECT_FALSE(queue.Admit(21 * M).ok()) << "50 MiB reserved of the 70 jobs may use";
+  JobQueue::UploadHold upload = queue.HoldForUpload();
+  EXPECT_FALSE(upload.GrowTo(21 * M));
+  EXPECT_TRUE(upload.GrowTo(20 * M));
+  EXPECT_EQ(queue.reserved_bytes(), 70 * M) << "kept memory is not a reservation";
+  JobQueue clamped(AdmissionLimits{10, 2, 100 * M, 500 * M});  // more kept than budget: nothing left
+  EXPECT_FALSE(clamped.Admit(1).ok());
+}
+
 TEST(JobQueueTest, UploadHoldsShareTheBudgetWithJobs) {
   JobQueue queue(AdmissionLimits{10, 1, 100});
   JobQueue::UploadHold first = queue.HoldForUpload();

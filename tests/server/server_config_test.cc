@@ -349,6 +349,43 @@ TEST(ServerConfigTest, ErrorMessagesSayWhatIsAccepted) {
   }
 }
 
+TEST(ServerConfigTest, EglDeviceTakesAllAndListsOfDistinctIndices) {
+  for (const char* device : {"auto", "hardware", "software", "1", "all", "0,2", "3,1,0"}) {
+    StatusOr<ServerConfig> config = ParseServerConfig({"--egl-device", device}, FakeEnv({}));
+    ASSERT_TRUE(config.ok()) << device << ": " << config.status().ToString();
+    EXPECT_EQ(config->backend.egl_device, device);
+  }
+  StatusOr<ServerConfig> env = ParseServerConfig({}, FakeEnv({{"VOXELIZER_EGL_DEVICE", "all"}}));
+  ASSERT_TRUE(env.ok()) << env.status().ToString();
+  EXPECT_EQ(env->backend.egl_device, "all");
+}
+
+TEST(ServerConfigTest, BadEglDeviceListsNameTheFlagAndWhatIsWrong) {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--egl-device=0,x"}, "--egl-device: 'x' is not a device index"},
+      {{"--egl-device="}, "--egl-device: needs a value"},
+      {{"--egl-device=0,,2"}, "--egl-device: '' is not a device index"},
+      {{"--egl-device=1,1"}, "--egl-device: device 1 is listed twice in '1,1'"},
+      {{"--egl-device=gpu0"}, "--egl-device: 'gpu0' is not a device index"},
+  };
+  for (const auto& [args, message] : cases) {
+    StatusOr<ServerConfig> config = ParseServerConfig(args, FakeEnv({}));
+    ASSERT_FALSE(config.ok()) << args[0];
+    EXPECT_EQ(config.status().code(), StatusCode::kInvalidArgument);
+    EXPECT_NE(config.status().message().find(message), std::string::npos)
+        << args[0] << " -> " << config.status().message();
+  }
+  for (const auto& [value, message] : std::vector<std::pair<std::string, std::string>>{
+           {"0,0", "device 0 is listed twice in '0,0'"},
+           {"", "empty; expected auto, hardware, software, all, an index or distinct indices"}}) {
+    StatusOr<ServerConfig> env = ParseServerConfig({}, FakeEnv({{"VOXELIZER_EGL_DEVICE", value}}));
+    ASSERT_FALSE(env.ok()) << "'" << value << "'";
+    EXPECT_NE(env.status().message().find("VOXELIZER_EGL_DEVICE"), std::string::npos)
+        << env.status().message();
+    EXPECT_NE(env.status().message().find(message), std::string::npos) << env.status().message();
+  }
+}
+
 TEST(ServerConfigTest, LastOfARepeatedFlagWins) {
   StatusOr<ServerConfig> config =
       ParseServerConfig({"--workers=2", "--workers", "5", "--log-level=warn", "--log-level=error"},

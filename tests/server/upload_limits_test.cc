@@ -60,7 +60,8 @@ uint64_t PeakRssBytes() {
 }
 
 TEST(UploadLimitsTest, StalledUploadsStayInTheBudgetAndEndAfterTheIdleTimeout) {
-  constexpr uint64_t kBudget = uint64_t(80) << 20;
+  // A quarter of it is set aside for what the worker keeps between jobs: 72 MiB for uploads.
+  constexpr uint64_t kBudget = uint64_t(96) << 20;
   constexpr int kClients = 12;
   constexpr int kChunks = 24;  // MiB each: a 32 MiB buffer, so two fit in the budget
   constexpr auto kIdle = 3000ms;
@@ -105,7 +106,7 @@ TEST(UploadLimitsTest, StalledUploadsStayInTheBudgetAndEndAfterTheIdleTimeout) {
       EXPECT_TRUE(o.pushback) << "a full budget is worth retrying: the pushback trailer says when";
     }
   }
-  // 32 MiB buffers in 80 MiB: two uploads fit; the third is refused as its buffer would grow.
+  // 32 MiB buffers in 72 MiB: two uploads fit; the third is refused as its buffer would grow.
   EXPECT_EQ(stalled, 2);
   EXPECT_EQ(refused, kClients - 2);
   // The client sees the cancellation before the server's reaction has counted it.

@@ -4,6 +4,7 @@
 // shared data set is present, every mesh in it.
 #include "gpu/cpu/crossing_sweep.h"
 
+#include <chrono>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -50,10 +51,13 @@ std::vector<Variant> Variants() {
   return variants;
 }
 
+// run_crossings: SweepInput's; a few hundred makes even a small grid a sweep of many runs.
 BitVolume RunJob(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options, bool sweep,
-              CpuPrecision precision, VoxelizeStats* stats = nullptr) {
+              CpuPrecision precision, VoxelizeStats* stats = nullptr,
+              uint64_t run_crossings = SweepInput().run_crossings) {
   auto backend = std::make_unique<CpuSliceBackend>(2, precision);
   backend->set_sweep(sweep);
+  backend->set_run_crossings(run_crossings);
   Voxelizer voxelizer(std::move(backend));
   StatusOr<VoxelizeResult> result = voxelizer.Voxelize(mesh, grid, options, CancelToken());
   EXPECT_TRUE(result.ok()) << result.status().ToString();
@@ -77,6 +81,11 @@ int ExpectSameVoxels(const std::string& name, const Mesh& mesh, const Grid& grid
                                << by_pass.Count() << " solid pass by pass, " << swept.Count()
                                << " swept";
       EXPECT_EQ(stats.solid_voxels, by_pass.Count());
+      if (precision == CpuPrecision::kExact) {
+        // Swept in runs of slabs (as huge grids are): the same voxels.
+        const BitVolume in_runs = RunJob(mesh, grid, v.options, true, precision, nullptr, 300);
+        EXPECT_EQ(in_runs, swept) << name << ", " << v.name << ", in runs of slabs";
+      }
       ++compared;
     }
   return compared;
@@ -194,10 +203,12 @@ TEST(CrossingSweepTest, SlabsInOrderAreTheVolume) {
   grid_options.cubic = true;  // a window inside the grid: empty slabs before and after it
   StatusOr<Grid> grid = FitGrid(TriangleBounds(*mesh), grid_options);
   ASSERT_TRUE(grid.ok());
-  for (const bool sweep : {true, false})
+  for (const int path : {0, 1, 2})  // sweep, sweep in runs of slabs, pass by pass
     for (const Variant& v : Variants()) {
+      const bool sweep = path < 2;
       auto backend = std::make_unique<CpuSliceBackend>(2);
       backend->set_sweep(sweep);
+      if (path == 1) backend->set_run_crossings(200);
       Voxelizer voxelizer(std::move(backend));
       StatusOr<VoxelizeResult> whole = voxelizer.Voxelize(*mesh, *grid, v.options, CancelToken());
       ASSERT_TRUE(whole.ok());
@@ -212,9 +223,110 @@ TEST(CrossingSweepTest, SlabsInOrderAreTheVolume) {
           });
       ASSERT_TRUE(stats.ok()) << stats.status().ToString();
       EXPECT_EQ(next, grid->dims.x);
-      EXPECT_EQ(assembled, whole->volume) << v.name << (sweep ? ", sweep" : ", pass by pass");
+      EXPECT_EQ(assembled, whole->volume) << v.name << ", path " << path;
       EXPECT_EQ(stats->solid_voxels, whole->volume.Count());
     }
+}
+
+// A range of x slabs (a part of a split job) is those slabs of the whole job, on every path
+// (sweep, sweep in runs, pass by pass) and variant; ranges start before, in and after the
+// mesh's window of a padded grid.
+TEST(CrossingSweepTest, ARangeOfSlabsIsThoseSlabsOfTheWholeJob) {
+  StatusOr<Mesh> mesh = io::LoadMesh(std::string(VOXEL_TEST_DATA) + "/test_nm.obj");
+  ASSERT_TRUE(mesh.ok());
+  GridOptions grid_options;
+  grid_options.resolution = 41;
+  grid_options.padding = 5;
+  StatusOr<Grid> grid = FitGrid(TriangleBounds(*mesh), grid_options);
+  ASSERT_TRUE(grid.ok());
+  const uint32_t nx = grid->dims.x;
+  const VoxelBox box = VoxelBoxOf(TriangleBounds(*mesh), *grid);
+  ASSERT_GT(box.lo.x, 2u) << "the ranges below need empty slabs before the mesh";
+  const std::pair<uint32_t, uint32_t> ranges[] = {
+      {0, nx}, {0, 1}, {box.lo.x + 3, box.lo.x + 11}, {nx / 2, nx}, {nx - 1, nx}, {1, box.lo.x}};
+  for (const int path : {0, 1, 2})
+    for (const Variant& v : Variants()) {
+      auto make = [&] {
+        auto backend = std::make_unique<CpuSliceBackend>(2);
+        backend->set_sweep(path < 2);
+        if (path == 1) backend->set_run_crossings(200);
+        return std::make_unique<Voxelizer>(std::move(backend));
+      };
+      StatusOr<VoxelizeResult> whole = make()->Voxelize(*mesh, *grid, v.options, CancelToken());
+      ASSERT_TRUE(whole.ok());
+      for (const auto& [begin, end] : ranges) {
+        VoxelizeOptions options = v.options;
+        options.x_begin = begin;
+        options.x_end = end;
+        std::unique_ptr<Voxelizer> voxelizer = make();
+        uint32_t next = begin;
+        uint64_t solid = 0;
+        StatusOr<VoxelizeStats> stats = voxelizer->VoxelizeSlabs(
+            *mesh, *grid, options, CancelToken(), [&](uint32_t x, const BitVolume& slab) {
+              EXPECT_EQ(x, next++) << "in order from the range's start";
+              for (uint32_t z = 0; z < grid->dims.z; ++z)
+                for (uint32_t y = 0; y < grid->dims.y; ++y) {
+                  EXPECT_EQ(slab.Get(0, y, z), whole->volume.Get(x, y, z))
+                      << v.name << ", path " << path << ", slab " << x;
+                  solid += slab.Get(0, y, z);
+                }
+              return Status::Ok();
+            });
+        ASSERT_TRUE(stats.ok()) << stats.status().ToString();
+        EXPECT_EQ(next, end) << "every slab of [" << begin << ", " << end << ")";
+        EXPECT_EQ(stats->solid_voxels, solid);
+        StatusOr<VoxelizeResult> ranged = voxelizer->Voxelize(*mesh, *grid, options, CancelToken());
+        ASSERT_TRUE(ranged.ok());
+        BitVolume expected = whole->volume;
+        for (uint32_t x = 0; x < nx; ++x)
+          if (x < begin || x >= end)
+            for (uint32_t z = 0; z < grid->dims.z; ++z)
+              for (uint32_t y = 0; y < grid->dims.y; ++y) expected.Set(x, y, z, false);
+        EXPECT_EQ(ranged->volume, expected) << v.name << ", path " << path << ", [" << begin
+                                            << ", " << end << ")";
+      }
+    }
+}
+
+TEST(CrossingSweepTest, AnEmptyRangeIsRefused) {
+  const Mesh sphere = MakeIcosphere({0, 0, 0}, 1.0, 2);
+  const Grid grid = testing::FitOrDie(sphere, 20);
+  Voxelizer voxelizer(std::make_unique<CpuSliceBackend>(1));
+  const uint32_t nx = grid.dims.x;
+  for (const auto& [begin, end] : {std::pair{5u, 5u}, std::pair{7u, 3u}, std::pair{nx, nx + 10}}) {
+    VoxelizeOptions options;
+    options.x_begin = begin;
+    options.x_end = end;
+    StatusOr<VoxelizeResult> result = voxelizer.Voxelize(sphere, grid, options, CancelToken());
+    ASSERT_FALSE(result.ok()) << "[" << begin << ", " << end << ")";
+    EXPECT_EQ(result.status().code(), StatusCode::kInvalidArgument) << result.status().ToString();
+  }
+}
+
+// What an engine keeps between jobs is bounded by TrimKept (a server counts it in its budget),
+// on the sweep and on the pass-by-pass path, and trimming changes no voxel of the next job.
+TEST(CrossingSweepTest, TrimKeptBoundsWhatTheEngineKeepsBetweenJobs) {
+  StatusOr<Mesh> mesh = io::LoadMesh(std::string(VOXEL_TEST_DATA) + "/spider.obj");
+  ASSERT_TRUE(mesh.ok());
+  const Grid grid = testing::FitOrDie(*mesh, 160);
+  for (const bool sweep : {true, false}) {
+    auto backend = std::make_unique<CpuSliceBackend>(2);
+    backend->set_sweep(sweep);
+    Voxelizer voxelizer(std::move(backend));
+    StatusOr<VoxelizeResult> first = voxelizer.Voxelize(*mesh, grid, VoxelizeOptions(), CancelToken());
+    ASSERT_TRUE(first.ok());
+    const uint64_t kept = voxelizer.KeptBytes();
+    EXPECT_GT(kept, uint64_t(1) << 20) << (sweep ? "sweep" : "pass by pass") << ": warm buffers";
+    voxelizer.TrimKept(kept);
+    EXPECT_EQ(voxelizer.KeptBytes(), kept) << "within the bound: kept";
+    voxelizer.TrimKept(kept / 3);
+    EXPECT_LE(voxelizer.KeptBytes(), kept / 3);
+    StatusOr<VoxelizeResult> second = voxelizer.Voxelize(*mesh, grid, VoxelizeOptions(), CancelToken());
+    ASSERT_TRUE(second.ok());
+    EXPECT_EQ(second->volume, first->volume);
+    voxelizer.TrimKept(0);
+    EXPECT_EQ(voxelizer.KeptBytes(), 0u);
+  }
 }
 
 TEST(CrossingSweepTest, ASlabSinkErrorStopsTheJob) {
@@ -227,6 +339,42 @@ TEST(CrossingSweepTest, ASlabSinkErrorStopsTheJob) {
   ASSERT_FALSE(stats.ok());
   EXPECT_EQ(stats.status().message(), "disk full");
   EXPECT_EQ(calls, 8) << "no slab after the failing one";
+}
+
+// Long stages look at the token as they go, not only between stages: a surface job of seconds
+// past its deadline ends within a fraction of a second.
+TEST(CrossingSweepTest, ADeadlineStopsASurfaceJobWithinItsStage) {
+  StatusOr<Mesh> mesh = io::LoadMesh(std::string(VOXEL_TEST_DATA) + "/teapot.obj");
+  ASSERT_TRUE(mesh.ok());
+  const Grid grid = testing::FitOrDie(*mesh, 900);
+  Voxelizer voxelizer(std::make_unique<CpuSliceBackend>(2));
+  VoxelizeOptions options;
+  options.mode = Mode::kSolidAndSurface;
+  const auto start = std::chrono::steady_clock::now();
+  const CancelToken token(start + std::chrono::milliseconds(300));
+  StatusOr<VoxelizeResult> result = voxelizer.Voxelize(*mesh, grid, options, token);
+  const auto late = std::chrono::steady_clock::now() - (start + std::chrono::milliseconds(300));
+  ASSERT_FALSE(result.ok()) << "the job finished within its deadline: make it bigger";
+  EXPECT_EQ(result.status().code(), StatusCode::kDeadlineExceeded) << result.status().ToString();
+  EXPECT_LT(late, std::chrono::milliseconds(1500)) << "the deadline was seen late";
+}
+
+// The backend forgets the job's mesh and plan when the job ends (they died with it): a render
+// call after it is refused, not a read of freed memory.
+TEST(CrossingSweepTest, TheBackendForgetsTheJobWhenItEnds) {
+  const Mesh sphere = MakeIcosphere({0, 0, 0}, 1.0, 2);
+  Voxelizer voxelizer(std::make_unique<CpuSliceBackend>(1));
+  ASSERT_TRUE(voxelizer.Voxelize(sphere, testing::FitOrDie(sphere, 16), VoxelizeOptions(), CancelToken()).ok());
+  BitVolume surface(glm::uvec3(16));
+  EXPECT_EQ(voxelizer.backend().RenderSurface(&surface, CancelToken()).code(),
+            StatusCode::kFailedPrecondition);
+  std::array<uint32_t, 3> draws{};
+  std::map<std::string, double> stage_ms;
+  EXPECT_EQ(voxelizer.backend()
+                .RenderSolid({true, true, true}, true, [](uint32_t, uint32_t, const uint64_t*) {}, false, 0,
+                             16, &draws, &stage_ms, CancelToken())
+                .code(),
+            StatusCode::kFailedPrecondition);
 }
 
 TEST(CrossingSweepTest, CancelledJobStops) {

@@ -8,6 +8,7 @@
 #include "tests/support/shapes.h"
 #include "gpu/gl/gl_slice_backend.h"
 #include "tests/gpu/engine_test_util.h"
+#include "tests/support/test_egl_device.h"
 
 namespace voxel::gpu {
 namespace {
@@ -20,7 +21,7 @@ using testing::RunCpu;
 class GlVsCpuTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    StatusOr<std::unique_ptr<GlSliceBackend>> backend = GlSliceBackend::Create("auto");
+    StatusOr<std::unique_ptr<GlSliceBackend>> backend = GlSliceBackend::Create(TestEglDevice());
     if (!backend.ok()) {
       GTEST_SKIP() << "no EGL device: " << backend.status().ToString();
     }

@@ -1,4 +1,6 @@
 ---
+# One NVIDIA GPU per pod; config.yaml's 4 workers share it (one context each). Raise the count
+# here and VOXELIZER_WORKERS with it (a multiple) to spread a pod over several GPUs.
 apiVersion: apps/v1
 kind: Deployment
 metadata:

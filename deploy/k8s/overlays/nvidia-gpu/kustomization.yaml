@@ -1,7 +1,7 @@
 ---
-# GPU nodes: one NVIDIA GPU per pod; the NVIDIA container runtime injects its EGL driver
-# (the image sets NVIDIA_DRIVER_CAPABILITIES=compute,graphics,utility) and the server's EGL
-# device choice takes the NVIDIA device first.
+# GPU nodes: one NVIDIA GPU per pod (gpu.yaml) and 4 workers on it (--egl-device all, config.yaml);
+# the NVIDIA container runtime injects its EGL driver (the image sets
+# NVIDIA_DRIVER_CAPABILITIES=compute,graphics,utility).
 apiVersion: kustomize.config.k8s.io/v1beta1
 kind: Kustomization
 # bases (not resources): kustomize 2.0 in Debian's kubectl takes directories only there.
