@@ -191,7 +191,11 @@ add_test(NAME GpuCheckSoftwareQuick
                             "$2" -c 'import json, sys; r = json.load(open(sys.argv[1])); assert r["ok"], r' \
                               "$1/gpu-check/gpu-check.json"]=]
                  ${CMAKE_SOURCE_DIR}/scripts/gpu-check.sh ${CMAKE_BINARY_DIR} ${SYSTEM_PYTHON3})
-set_tests_properties(GpuCheckSoftwareQuick PROPERTIES TIMEOUT 120)
+# Its programs run Mesa's driver without the test executables' pinning (lsan_keep_gl_driver.cc),
+# so LeakSanitizer cannot tell the driver's memory from ours there: leaks are the test
+# executables' to find. The last detect_leaks in ASAN_OPTIONS wins.
+set_tests_properties(GpuCheckSoftwareQuick PROPERTIES TIMEOUT 120
+                     ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
 add_test(NAME GpuCheckWithoutNvidiaStopsEarly
          COMMAND bash -c [=["$1/bench/engine_bench" --list-devices --json | grep -q '"nvidia":true' && exit 77
                             out=$(bash "$0" --no-build --build "$1" --out "$1/gpu-check-no-nvidia" 2>&1)
