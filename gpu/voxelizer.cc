@@ -64,18 +64,20 @@ namespace {
 uint64_t VolumeBytes(const BitVolume& v) { return uint64_t(v.word_count()) * sizeof(uint64_t); }
 }  // namespace
 
-uint64_t Voxelizer::KeptBytes() const {
+uint64_t Voxelizer::WorkspaceBytes() const {
   uint64_t bytes = VolumeBytes(workspace_->exits) + VolumeBytes(workspace_->entries);
   for (const AxisVotes& v : workspace_->votes)
     bytes += VolumeBytes(v.solid) + VolumeBytes(v.leak) + VolumeBytes(v.full) + VolumeBytes(v.half);
-  return bytes + backend_->KeptBytes();
+  return bytes;
 }
+
+uint64_t Voxelizer::KeptBytes() const { return WorkspaceBytes() + backend_->KeptBytes(); }
 
 void Voxelizer::TrimKept(uint64_t keep_bytes) {
   if (KeptBytes() <= keep_bytes) return;
-  const uint64_t backend = backend_->KeptBytes();
-  if (KeptBytes() - backend > keep_bytes / 2) *workspace_ = Workspace();
-  backend_->Trim(keep_bytes - std::min(keep_bytes, KeptBytes() - backend_->KeptBytes()));
+  // The volumes go when they would take over half the bound; the backend keeps what is left.
+  if (WorkspaceBytes() > keep_bytes / 2) *workspace_ = Workspace();
+  backend_->Trim(keep_bytes - std::min(keep_bytes, WorkspaceBytes()));
 }
 
 StatusOr<VoxelizeResult> Voxelizer::Voxelize(const Mesh& mesh, const Grid& grid,

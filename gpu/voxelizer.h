@@ -136,6 +136,7 @@ class Voxelizer {
 
  private:
   struct Workspace;
+  uint64_t WorkspaceBytes() const;
   // Voxelize into *volume_out, or, when `slabs` is set, hand the slabs to it.
   StatusOr<VoxelizeStats> Run(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options,
                               const CancelToken& cancel, BitVolume* volume_out,

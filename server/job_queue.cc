@@ -44,7 +44,7 @@ StatusOr<std::shared_ptr<JobQueue::Ticket>> JobQueue::Admit(uint64_t estimated_b
                                                            bool* retry_later) {
   std::lock_guard<std::mutex> lock(mutex_);
   const size_t capacity = limits_.queue_capacity + limits_.workers;
-  const uint64_t budget = limits_.memory_budget_bytes - limits_.kept_bytes;
+  const uint64_t budget = job_budget_bytes();
   const bool over_budget = estimated_bytes > budget;
   if (retry_later != nullptr) *retry_later = !over_budget;
   if (queued_ + running_ >= capacity)
@@ -82,8 +82,7 @@ bool JobQueue::UploadHold::GrowTo(uint64_t total) {
   if (total <= bytes_) return true;
   std::lock_guard<std::mutex> lock(queue_->mutex_);
   const uint64_t more = total - bytes_;
-  const AdmissionLimits& limits = queue_->limits_;
-  if (more > limits.memory_budget_bytes - limits.kept_bytes - queue_->reserved_) return false;
+  if (more > queue_->job_budget_bytes() - queue_->reserved_) return false;
   queue_->reserved_ += more;
   bytes_ = total;
   return true;

@@ -103,6 +103,8 @@ class JobQueue {
   size_t running() const;
   uint64_t reserved_bytes() const;
   const AdmissionLimits& limits() const { return limits_; }
+  // What jobs and uploads share: the budget less what the workers keep.
+  uint64_t job_budget_bytes() const { return limits_.memory_budget_bytes - limits_.kept_bytes; }
 
  private:
   static AdmissionLimits WithKeptInBudget(AdmissionLimits limits) {

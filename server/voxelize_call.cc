@@ -196,17 +196,16 @@ void VoxelizeCall::StartJob() {
   if (const std::optional<io::DracoMeshCounts> counts = io::PeekDracoMeshCounts(upload_)) {
     const uint64_t decode_bytes = DecodeBytes(*counts);
     if (!upload_hold_.GrowTo(upload_hold_.bytes() + decode_bytes)) {
-      const uint64_t budget = state_.queue->limits().memory_budget_bytes;
-      const Status refused = ResourceExhausted(
-          "memory budget: decoding this mesh (" + std::to_string(counts->faces) +
-          " triangles) needs about " + std::to_string(decode_bytes >> 20) + " MiB, more than " +
-          (decode_bytes > budget ? "the server's memory_budget_bytes (" + std::to_string(budget >> 20) +
-                                       " MiB); send a smaller mesh"
-                                 : std::string("is free now; retry later")));
+      // Over what jobs may ever use, a retry cannot help; otherwise the budget is busy now.
+      const uint64_t budget = state_.queue->job_budget_bytes();
+      const std::string what = "memory budget: decoding this mesh (" + std::to_string(counts->faces) +
+                               " triangles) needs about " + std::to_string(decode_bytes >> 20) +
+                               " MiB, more than ";
       if (decode_bytes > budget) {
-        FinishCall(refused);
+        FinishCall(ResourceExhausted(what + "the " + std::to_string(budget >> 20) +
+                                     " MiB of memory_budget_bytes that jobs may use; send a smaller mesh"));
       } else {
-        FinishRetryLater(refused);
+        FinishRetryLater(ResourceExhausted(what + "is free now; retry later"));
       }
       return;
     }

@@ -200,15 +200,16 @@ Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, bool leak_a
   return Status::Ok();
 }
 
-uint64_t CpuSliceBackend::KeptBytes() const {
-  return sweep_workspace_->bytes() + (diff_.word_count() + diff_entries_.word_count()) * sizeof(uint64_t);
+uint64_t CpuSliceBackend::ScratchBytes() const {
+  return (diff_.word_count() + diff_entries_.word_count()) * sizeof(uint64_t);
 }
+
+uint64_t CpuSliceBackend::KeptBytes() const { return sweep_workspace_->bytes() + ScratchBytes(); }
 
 void CpuSliceBackend::Trim(uint64_t keep_bytes) {
   if (KeptBytes() <= keep_bytes) return;
-  const uint64_t scratch = (diff_.word_count() + diff_entries_.word_count()) * sizeof(uint64_t);
-  if (scratch > keep_bytes / 2) diff_ = diff_entries_ = BitVolume();
-  sweep_workspace_->Trim(keep_bytes - std::min(keep_bytes, KeptBytes() - sweep_workspace_->bytes()));
+  if (ScratchBytes() > keep_bytes / 2) diff_ = diff_entries_ = BitVolume();
+  sweep_workspace_->Trim(keep_bytes - std::min(keep_bytes, ScratchBytes()));
 }
 
 Status CpuSliceBackend::RenderSurface(BitVolume* surface, const CancelToken& cancel) {

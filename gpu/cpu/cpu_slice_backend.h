@@ -58,6 +58,7 @@ class CpuSliceBackend final : public SliceBackend {
   void set_run_crossings(uint64_t crossings) { run_crossings_ = crossings; }
 
  private:
+  uint64_t ScratchBytes() const;  // the pass-by-pass scratch volumes
   unsigned threads_;
   CpuPrecision precision_;
   const PreparedMesh* mesh_ = nullptr;

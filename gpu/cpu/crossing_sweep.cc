@@ -148,15 +148,17 @@ Status CollectCrossings(const SweepInput& in, const JobTables& tables, int axis,
 
 // Splits the slabs of `range` into runs whose Y and Z crossings number about `budget` at most
 // (one run when the whole range does, or when budget is 0): each triangle's projected areas on
-// the Y and Z planes, spread evenly over the slabs its x extent may touch.
-std::vector<SlabRange> PlanSlabRanges(const SweepInput& in, SlabRange range, uint64_t budget) {
+// the Y and Z planes, spread evenly over the slabs of its span (`spans`, per triangle).
+std::vector<SlabRange> PlanSlabRanges(const SweepInput& in, const std::vector<SlabRange>& spans,
+                                      SlabRange range, uint64_t budget) {
   const uint32_t nx = in.grid.dims.x;
   std::vector<double> density(size_t(nx) + 1, 0.0);
   const std::vector<glm::dvec3>& positions = *in.positions;
-  for (const glm::uvec3& tri : in.mesh->triangles) {
-    const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
-    const SlabRange span = TriangleSlabs(p, nx);
+  for (size_t t = 0; t < spans.size(); ++t) {
+    const SlabRange span = spans[t];
     if (span.x_begin >= span.x_end) continue;
+    const glm::uvec3 tri = in.mesh->triangles[t];
+    const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
     const double columns = ExpectedColumns(p, 1) + ExpectedColumns(p, 2);
     const double per_slab = columns / double(span.x_end - span.x_begin);
     density[span.x_begin] += per_slab;
@@ -480,9 +482,16 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
 
   // Y and Z crossings are collected a run of slabs at a time, so that a huge grid holds only a
   // run's; the X columns run through every slab and are collected whole, first.
-  const std::vector<SlabRange> runs =
-      spec.axes[1] || spec.axes[2] ? PlanSlabRanges(in, range, in.run_crossings)
-                                   : std::vector<SlabRange>{range};
+  std::vector<SlabRange> spans;  // per triangle: the slabs it may reach
+  std::vector<SlabRange> runs{range};
+  if (spec.axes[1] || spec.axes[2]) {
+    spans.reserve(in.mesh->triangles.size());
+    for (const glm::uvec3& tri : in.mesh->triangles) {
+      const glm::dvec3 p[3] = {(*in.positions)[tri[0]], (*in.positions)[tri[1]], (*in.positions)[tri[2]]};
+      spans.push_back(TriangleSlabs(p, d.x));
+    }
+    runs = PlanSlabRanges(in, spans, range, in.run_crossings);
+  }
   const bool release = runs.size() > 1;  // a large job: free what is done with as it goes
   std::array<AxisCrossings, 3>& axes = buffers.axes;
   const size_t rw = (size_t(d.y) + 63) / 64;
@@ -585,10 +594,10 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
         }
     }
     const int only = spec.axes[0] ? 0 : spec.axes[1] ? 1 : 2;
-    const std::vector<uint64_t> zeros(spec.axes[0] ? 0 : rw, 0);
     for (uint32_t z = 0; z < d.z; ++z) {
       uint64_t* o = &state.out_rows[size_t(z) * rw];
-      const uint64_t* s[3] = {spec.axes[0] ? &x_state[0][size_t(z) * rw] : zeros.data(),
+      // s[0] is read only when the X axis is drawn (it is one of the three, or the only one).
+      const uint64_t* s[3] = {spec.axes[0] ? &x_state[0][size_t(z) * rw] : nullptr,
                               slab.Row(1, 0, z), slab.Row(2, 0, z)};
       const bool leaks = split_open && (x_leak_rows[z] || slab.y_leak_rows[z] || slab.z_leaks);
       if (!vote3) {
@@ -657,13 +666,8 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     size_t count = in.mesh->triangles.size();
     if (runs.size() > 1) {
       run_triangles.clear();
-      const std::vector<glm::dvec3>& positions = *in.positions;
-      for (uint32_t t = 0; t < in.mesh->triangles.size(); ++t) {
-        const glm::uvec3 tri = in.mesh->triangles[t];
-        const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
-        const SlabRange span = TriangleSlabs(p, d.x);
-        if (span.x_begin < run.x_end && run.x_begin < span.x_end) run_triangles.push_back(t);
-      }
+      for (uint32_t t = 0; t < spans.size(); ++t)
+        if (spans[t].x_begin < run.x_end && run.x_begin < spans[t].x_end) run_triangles.push_back(t);
       triangles = run_triangles.data();
       count = run_triangles.size();
     }

@@ -123,6 +123,15 @@ struct ReleaseOnExit {
   ~ReleaseOnExit() { script->Release(); }
 };
 
+// A server of `workers` whose backends `script` builds, with metrics on a free port.
+TestServer StartScriptedServer(size_t workers, const std::shared_ptr<BuildScript>& script) {
+  ServerConfig config = TestConfig(workers);
+  config.metrics_listen = "127.0.0.1:0";
+  ServerHooks hooks;
+  hooks.make_backend = BuildScript::Maker(script);
+  return StartServer(config, hooks);
+}
+
 // While the test holds, every job waits in its first pass (polling its token) until the test
 // lets go. A job seen waiting is one a worker runs, so the test can count working workers; the
 // Gate of server_test_util.h opens only once, and this must hold again after a rebuild.
@@ -264,11 +273,7 @@ TEST(FaultInjectionTest, ContextCreationFailingAtStartLeavesTheOtherWorkerServin
   auto script = std::make_shared<BuildScript>(std::set<int>{1}, [hold]() -> BackendOrError {
     return std::unique_ptr<gpu::SliceBackend>(std::make_unique<HeldBackend>(hold));
   });
-  ServerConfig config = TestConfig(2);
-  config.metrics_listen = "127.0.0.1:0";
-  ServerHooks hooks;
-  hooks.make_backend = BuildScript::Maker(script);
-  TestServer t = StartServer(config, hooks);
+  TestServer t = StartScriptedServer(2, script);
   ASSERT_TRUE(t.server) << "one worker without a context must not keep the server from starting";
   ReleaseOnExit release{script};
 
@@ -315,11 +320,7 @@ TEST(FaultInjectionTest, LostContextWhoseRebuildFailsTwiceRefusesCallsUntilItIsB
   // Build 1 is the first context; the loss makes the worker build 2 and 3, which fail; build 4
   // succeeds once the test releases it.
   auto script = std::make_shared<BuildScript>(std::set<int>{2, 3}, FlakyCpuBackends(lose, begun));
-  ServerConfig config = TestConfig(1);
-  config.metrics_listen = "127.0.0.1:0";
-  ServerHooks hooks;
-  hooks.make_backend = BuildScript::Maker(script);
-  TestServer t = StartServer(config, hooks);
+  TestServer t = StartScriptedServer(1, script);
   ASSERT_TRUE(t.server);
   ReleaseOnExit release{script};
   const std::string sphere = EncodeDraco(TestSphere());
@@ -372,11 +373,7 @@ TEST(FaultInjectionTest, ALostJobsReservationIsFreeWhenItsClientHearsTheOutcome)
   // with the lost job still in hand, and build 3 waits for the test's Release.
   auto script = std::make_shared<BuildScript>(std::set<int>{}, FlakyCpuBackends(lose, begun),
                                               std::set<int>{3});
-  ServerConfig config = TestConfig(2);
-  config.metrics_listen = "127.0.0.1:0";
-  ServerHooks hooks;
-  hooks.make_backend = BuildScript::Maker(script);
-  TestServer t = StartServer(config, hooks);
+  TestServer t = StartScriptedServer(2, script);
   ASSERT_TRUE(t.server);
   ReleaseOnExit release{script};
   const std::string sphere = EncodeDraco(TestSphere());

@@ -82,6 +82,15 @@ class FailsMidStreamBackend final : public gpu::SliceBackend {
   gpu::CpuSliceBackend inner_{1};
 };
 
+// One worker on FailsMidStreamBackend(failures, rows).
+TestServer StartFailingServer(std::shared_ptr<std::atomic<int>> failures, uint32_t rows) {
+  ServerHooks hooks;
+  hooks.make_backend = [failures, rows]() -> StatusOr<std::unique_ptr<gpu::SliceBackend>> {
+    return std::unique_ptr<gpu::SliceBackend>(std::make_unique<FailsMidStreamBackend>(failures, rows));
+  };
+  return StartServer(TestConfig(1), std::move(hooks));
+}
+
 TEST(SplitJobTest, ARangeReplyHoldsThoseSlabsOfTheWholeJob) {
   TestServer t = StartServer(TestConfig());
   const std::string draco = BunnyDraco();
@@ -196,11 +205,7 @@ TEST(SplitJobTest, SplitOverTwoServersIsTheUnsplitVolume) {
 // the other server, the slabs already handed on are not repeated, and the volume is the same.
 TEST(SplitJobTest, ARangeThatFailsMidStreamIsRetriedToTheSameVolume) {
   auto failures = std::make_shared<std::atomic<int>>(1);
-  ServerHooks hooks;
-  hooks.make_backend = [failures]() -> StatusOr<std::unique_ptr<gpu::SliceBackend>> {
-    return std::unique_ptr<gpu::SliceBackend>(std::make_unique<FailsMidStreamBackend>(failures, 700));
-  };
-  TestServer flaky = StartServer(TestConfig(1), std::move(hooks));
+  TestServer flaky = StartFailingServer(failures, 700);
   TestServer good = StartServer(TestConfig());
   const std::string draco = BunnyDraco();
   const v1::VoxelizeOptions options = Resolution(70);
@@ -225,11 +230,7 @@ TEST(SplitJobTest, ARangeThatFailsMidStreamIsRetriedToTheSameVolume) {
 
 TEST(SplitJobTest, ARangeThatFailsForGoodFailsTheSplit) {
   auto failures = std::make_shared<std::atomic<int>>(1000);
-  ServerHooks hooks;
-  hooks.make_backend = [failures]() -> StatusOr<std::unique_ptr<gpu::SliceBackend>> {
-    return std::unique_ptr<gpu::SliceBackend>(std::make_unique<FailsMidStreamBackend>(failures, 10));
-  };
-  TestServer flaky = StartServer(TestConfig(1), std::move(hooks));
+  TestServer flaky = StartFailingServer(failures, 10);
   Assembled split;
   client::SplitSettings settings;
   settings.retries = 1;
