@@ -137,7 +137,7 @@ TEST(SplitJobTest, RangesOutsideTheGridAreRefusedBeforeAnyWork) {
     v1::VoxelizeOptions options = Resolution(40);
     options.set_x_begin(c.begin);
     options.set_x_end(c.end);
-    StatusOr<client::RemoteResult> result = t.client->Voxelize(draco, options, 20s);
+    StatusOr<client::RemoteResult> result = t.client->Voxelize(draco, options, 20s * kSlowdown);
     ASSERT_FALSE(result.ok()) << c.begin << ", " << c.end;
     EXPECT_EQ(result.status().code(), StatusCode::kInvalidArgument) << result.status().ToString();
     EXPECT_NE(result.status().message().find(c.field), std::string::npos) << result.status().ToString();
@@ -166,7 +166,7 @@ TEST(SplitJobTest, TheClientFitsTheServersGrid) {
   for (const v1::VoxelizeOptions& options : cases) {
     StatusOr<Grid> mine = client::FitGridForRequest(draco, options);
     ASSERT_TRUE(mine.ok()) << mine.status().ToString();
-    StatusOr<client::RemoteResult> theirs = t.client->Voxelize(draco, options, 20s);
+    StatusOr<client::RemoteResult> theirs = t.client->Voxelize(draco, options, 20s * kSlowdown);
     ASSERT_TRUE(theirs.ok()) << theirs.status().ToString();
     EXPECT_EQ(mine->dims, theirs->grid.dims);
     EXPECT_EQ(mine->origin, theirs->grid.origin);
