@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Accuracy against winding-number truth: every mesh of a folder at 128^3, four method variants.
+# Accuracy against winding-number truth: every mesh of a folder at 128^3, five method variants.
 # usage: [BACKEND=gl|cpu] [ACCURACY_DOC=docs/accuracy.md] bench/accuracy.sh [MESH_DIR] [RESOLUTION]
 #        (defaults: gl, docs/accuracy.md, ../shared/data/meshes, 128)
 # Needs the build (scripts/build.sh) and the voxeval instrument (VOXEVAL_SRC, default
@@ -17,10 +17,11 @@ if [ ! -x build/voxeval/voxeval-truth ]; then
   make -s -C "$voxeval_src" BUILD="$(pwd)/build/voxeval" -j2 >/dev/null
 fi
 
-# name | voxelize flags
+# name | voxelize flags (the vote named in each: the default is winding)
 variants=(
-  "grouped|--method grouped"
-  "traditional|--method traditional"
+  "winding|--method grouped --vote winding"
+  "grouped|--method grouped --vote leak-aware"
+  "traditional|--method traditional --vote leak-aware"
   "paper-grouped|--method grouped --grouping components --vote plain"
   "paper-traditional|--method traditional --vote plain"
 )
@@ -44,7 +45,7 @@ for mesh in "$mesh_dir"/*.obj; do
         -o "$out/$name.truth.binvox" >/dev/null 2>&1
     fi
     python3 bench/binvox_compare.py "$out/$name.truth.binvox" "$grid" |
-      python3 -c "import json,sys; r=json.load(sys.stdin); s=json.loads(sys.argv[1]); r.update(mesh=sys.argv[2], variant=sys.argv[3], groups=s['groups'], open_groups=s['open_groups'], backend=s['backend']); print(json.dumps(r))" \
+      python3 -c "import json,sys; r=json.load(sys.stdin); s=json.loads(sys.argv[1]); r.update(mesh=sys.argv[2], variant=sys.argv[3], groups=s['groups'], open_groups=s['open_groups'], backend=s['backend'], winding_evaluations=s.get('winding_evaluations', 0), winding_voxels=s.get('winding_voxels', 0)); print(json.dumps(r))" \
         "$stats" "$name" "$label" >> "$out/results.jsonl"
   done
   echo "accuracy: $name done" >&2

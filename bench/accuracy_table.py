@@ -7,7 +7,7 @@ import json
 import re
 import sys
 
-VARIANTS = ["grouped", "traditional", "paper-grouped", "paper-traditional"]
+VARIANTS = ["winding", "grouped", "traditional", "paper-grouped", "paper-traditional"]
 
 
 def categories(readme_path):
@@ -37,20 +37,25 @@ def main():
                f"backend `{backend}`. Truth: `voxeval-truth` (generalized winding number >= 0.5 at each "
                "voxel center) on exactly the same grid; every voxel compared (no sampling).\n")
     out.append("Command: `bash bench/accuracy.sh` (needs `../shared/tools/voxeval`; writes this file).\n")
-    out.append("Variants: **grouped** = the default (adaptive grouping + leak-aware vote); **traditional** = "
+    out.append("Variants: **winding** = the default (adaptive grouping + winding vote: leak-aware, and where a "
+               "column leaks the mesh's generalized winding number decides); **grouped** = adaptive grouping + "
+               "leak-aware vote (the former default); **traditional** = "
                "whole mesh as one group + leak-aware vote; **paper-grouped** = connected components + plain "
                "2-of-3 vote (the paper's method); **paper-traditional** = whole mesh + plain vote (the paper's "
                "comparison column).\n")
     out.append("| mesh | category | groups (open) | " + " | ".join(f"IoU {v}" for v in VARIANTS) +
-               " | differing voxels (grouped / traditional) |")
-    out.append("|---|---|---|" + "---|" * len(VARIANTS) + "---|")
+               " | differing voxels (winding / grouped / traditional) | winding voxels (evaluations) |")
+    out.append("|---|---|---|" + "---|" * len(VARIANTS) + "---|---|")
     for m in meshes:
         row = by[m]
         g = row.get("grouped", {})
+        w = row.get("winding", {})
         cells = [f"{row[v]['iou']:.5f}" if v in row else "-" for v in VARIANTS]
+        differing = " / ".join(str(row.get(v, {}).get("differing", "?"))
+                               for v in ("winding", "grouped", "traditional"))
         out.append(f"| {m} | {cats.get(m, '?')} | {g.get('groups', '?')} ({g.get('open_groups', '?')}) | " +
-                   " | ".join(cells) +
-                   f" | {g.get('differing', '?')} / {row.get('traditional', {}).get('differing', '?')} |")
+                   " | ".join(cells) + f" | {differing} | "
+                   f"{w.get('winding_voxels', '?')} ({w.get('winding_evaluations', '?')}) |")
 
     def mean(variant, pred):
         vals = [by[m][variant]["iou"] for m in meshes if pred(cats.get(m)) and variant in by[m]]
@@ -75,6 +80,19 @@ def main():
                    not not_better, "not better on: " + (", ".join(not_better) if not_better else "none")))
     mg = mean("grouped", not_watertight)
     checks.append(("mean IoU over the non-watertight meshes >= 0.97 (grouped)", mg >= 0.97, f"{mg:.4f}"))
+    with_winding = [m for m in meshes if "winding" in by[m]]
+    if with_winding:
+        wt_winding = [m for m in wt if m in with_winding]
+        checks.append(("watertight meshes exact (winding: 0 differing voxels)",
+                       all(by[m]["winding"]["differing"] == 0 for m in wt_winding),
+                       ", ".join(f"{m} {by[m]['winding']['differing']}" for m in wt_winding)))
+        worse = [m for m in with_winding if "grouped" in by[m] and
+                 by[m]["winding"]["iou"] < by[m]["grouped"]["iou"] - 0.001]
+        checks.append(("winding at least as accurate as grouped (IoU within 0.001) on every mesh",
+                       not worse, "worse on: " + (", ".join(worse) if worse else "none")))
+        mw = mean("winding", not_watertight)
+        checks.append(("mean IoU over the non-watertight meshes >= 0.97 (winding)", mw >= 0.97,
+                       f"{mw:.4f}"))
     out.append("## The bars of the engine issue\n")
     out.append("| bar | holds | figures |")
     out.append("|---|---|---|")

@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
           ->check(CLI::Range(1u, 65535u));
   AddNamed(app, "--method", &options.method, gpu::ParseMethod, "grouped | traditional | x | y | z");
   AddNamed(app, "--mode", &options.mode, gpu::ParseMode, "solid | surface | solid+surface");
-  AddNamed(app, "--vote", &options.vote, gpu::ParseVote, "leak-aware | plain");
+  AddNamed(app, "--vote", &options.vote, gpu::ParseVote, "winding (default) | leak-aware | plain");
   AddNamed(app, "--grouping", &options.grouping, gpu::ParseGrouping, "adaptive | components");
   AddNamed(
       app, "--backend", &backend_options.kind,
@@ -184,6 +184,7 @@ int main(int argc, char** argv) {
         {"mesh", path},
         {"resolution", grid_options.resolution},
         {"method", gpu::MethodName(options.method)},
+        {"vote", gpu::VoteName(options.vote)},
         {"backend", last.backend},
         {"vertices", mesh->positions.size()},
         {"triangles", last.triangles_in},
@@ -192,6 +193,8 @@ int main(int argc, char** argv) {
         {"groups", last.groups},
         {"passes", last.passes},
         {"solid_voxels", last.solid_voxels},
+        {"winding_evaluations", last.winding_evaluations},
+        {"winding_voxels", last.winding_voxels},
         {"repeat", repeat},
         {"cold_ms", Thousandths(cold_ms)},
         {"median_ms", median},

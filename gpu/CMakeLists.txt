@@ -23,10 +23,10 @@ add_library(voxel_engine STATIC
   gl/gl_objects.cc
   gl/gl_slice_backend.cc
 )
-target_link_libraries(voxel_engine PUBLIC voxel_mesh_prep voxel_common Threads::Threads OpenGL::EGL
+target_link_libraries(voxel_engine PUBLIC voxel_winding voxel_mesh_prep voxel_common Threads::Threads OpenGL::EGL
                       OpenGL::OpenGL)
 
-# Generalized winding numbers of one group (Barill et al.'s fast evaluator and the exact sum),
-# CPU only; not yet used by the engine (issue 17).
-add_library(voxel_winding STATIC winding/fast_winding_number.cc)
-target_link_libraries(voxel_winding PUBLIC voxel_common Threads::Threads)
+# Generalized winding numbers (Barill et al.'s fast evaluator and the exact sum) and the winding
+# vote's refinement of leaking columns; CPU only.
+add_library(voxel_winding STATIC winding/fast_winding_number.cc winding/winding_refiner.cc)
+target_link_libraries(voxel_winding PUBLIC voxel_mesh_prep voxel_common Threads::Threads)

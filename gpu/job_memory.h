@@ -27,6 +27,9 @@ namespace voxel::gpu {
 
 // The Y and Z crossings the sweep holds at once by default (SweepInput::run_crossings).
 inline constexpr uint64_t kSweepRunCrossings = uint64_t(4) << 20;
+// The winding vote's two bit planes per slab (voxels to decide, and decided) held for a run of
+// slabs at most: runs are narrowed to fit.
+inline constexpr uint64_t kWindingRunBytes = uint64_t(32) << 20;
 
 struct EngineMemory {
   bool sweep = false;  // the worker's backend renders the whole solid (RendersWholeSolid)

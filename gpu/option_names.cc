@@ -24,8 +24,8 @@ constexpr std::pair<std::string_view, Method> kMethods[] = {
     {"x", Method::kAxisX}, {"y", Method::kAxisY}, {"z", Method::kAxisZ}};
 constexpr std::pair<std::string_view, Mode> kModes[] = {
     {"solid", Mode::kSolid}, {"surface", Mode::kSurface}, {"solid+surface", Mode::kSolidAndSurface}};
-constexpr std::pair<std::string_view, Vote> kVotes[] = {{"leak-aware", Vote::kLeakAware},
-                                                        {"plain", Vote::kPlain}};
+constexpr std::pair<std::string_view, Vote> kVotes[] = {
+    {"winding", Vote::kWinding}, {"leak-aware", Vote::kLeakAware}, {"plain", Vote::kPlain}};
 constexpr std::pair<std::string_view, Grouping> kGroupings[] = {
     {"adaptive", Grouping::kAdaptive}, {"components", Grouping::kComponents}};
 

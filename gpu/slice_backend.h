@@ -31,6 +31,15 @@ class CancelToken;
 // ceil(ny / 64) words (padding bits zero). Every row once; the rows of one x from one thread.
 using SolidRowSink = std::function<void(uint32_t x, uint32_t z, const uint64_t* bits)>;
 
+// The vote RenderSolid applies with all three axes (gpu/voxelizer.h's Vote).
+enum class SolidVote { kPlain, kLeakAware, kWinding };
+
+// What the winding vote's refinement did in one job.
+struct WindingCounts {
+  uint64_t evaluations = 0;  // winding numbers evaluated
+  uint64_t voxels = 0;       // voxels it decided (those in some leaking column)
+};
+
 // Where a pass's parity goes. Without `entries` all crossings go to `parity` (and, for open
 // passes, each column's total crossing parity to `odd`). With `entries` the pass is split by the
 // sign of each triangle's normal along the axis, in one draw: front-facing crossings (normal
@@ -68,20 +77,27 @@ class SliceBackend {
   virtual Status RenderPass(int axis, uint32_t pass, const PassOutput& out, uint32_t* draws,
                             const CancelToken& cancel) = 0;
   // Optional, for backends that make the whole solid at once (the CPU backend's crossing
-  // sweep): the solid of the job's passes along `axes`, voted leak-aware (`leak_aware`, with
-  // all three axes) or plainly, with the same voxels as RenderPass per pass plus gpu/vote.h,
+  // sweep): the solid of the job's passes along `axes`, voted as `vote` says (with all three
+  // axes), with the same voxels as RenderPass per pass plus gpu/vote.h (and the winding
+  // refinement, gpu/cpu/crossing_sweep.h),
   // each row handed to `rows` (in order and one at a time when `ordered`). Only the rows of
   // slabs [x_begin, x_end) of the job's grid are made. Only called when RendersWholeSolid().
-  // Adds per-stage times to *stage_ms and the passes per axis to draws.
+  // Adds per-stage times to *stage_ms, the passes per axis to draws and the refinement's
+  // counts to *winding.
   virtual bool RendersWholeSolid() const { return false; }
-  virtual Status RenderSolid(const std::array<bool, 3>& axes, bool leak_aware,
+  virtual Status RenderSolid(const std::array<bool, 3>& axes, SolidVote vote,
                              const SolidRowSink& rows, bool ordered, uint32_t x_begin,
                              uint32_t x_end, std::array<uint32_t, 3>* draws,
-                             std::map<std::string, double>* stage_ms, const CancelToken& cancel) {
-    (void)axes, (void)leak_aware, (void)rows, (void)ordered, (void)x_begin, (void)x_end,
-        (void)draws, (void)stage_ms, (void)cancel;
+                             std::map<std::string, double>* stage_ms, WindingCounts* winding,
+                             const CancelToken& cancel) {
+    (void)axes, (void)vote, (void)rows, (void)ordered, (void)x_begin, (void)x_end,
+        (void)draws, (void)stage_ms, (void)winding, (void)cancel;
     return Internal("RenderSolid is not implemented by this backend");
   }
+  // Whether crossings are taken at 1/65536 subpixels from double positions (GridPositionsExact)
+  // rather than as GL takes them (1/256, float): the CPU backend's exact mode. What a caller
+  // that rasterizes beside the backend (the winding refinement) must match.
+  virtual bool ExactGeometry() const { return false; }
   // ORs every voxel whose box a triangle touches (exact triangle/box overlap) into *surface.
   virtual Status RenderSurface(BitVolume* surface, const CancelToken& cancel) = 0;
   // Time of the last calls split into drawing and reading back (GL); CPU reports all as draw.

@@ -6,7 +6,17 @@
 namespace voxel::gpu {
 namespace {
 
-// Bits over y of row (x, z) of a column mask of `axis` (MakeColumnMask layout).
+// Reuses the allocation when the dims match (clearing it), else allocates.
+void ResetVolume(BitVolume* v, glm::uvec3 dims) {
+  if (v->dims() == dims) {
+    v->Clear();
+  } else {
+    *v = BitVolume(dims);
+  }
+}
+
+}  // namespace
+
 void ExpandColumnRow(const BitVolume& mask, int axis, uint32_t x, uint32_t z, size_t row_words,
                      uint64_t last_mask, uint64_t* out) {
   if (!mask.word_count()) {
@@ -22,17 +32,6 @@ void ExpandColumnRow(const BitVolume& mask, int axis, uint32_t x, uint32_t z, si
   const uint64_t* src = mask.Row(axis == 0 ? z : x, 0);
   std::copy(src, src + row_words, out);
 }
-
-// Reuses the allocation when the dims match (clearing it), else allocates.
-void ResetVolume(BitVolume* v, glm::uvec3 dims) {
-  if (v->dims() == dims) {
-    v->Clear();
-  } else {
-    *v = BitVolume(dims);
-  }
-}
-
-}  // namespace
 
 void AxisVotes::Reset(glm::uvec3 grid_dims) {
   ResetVolume(&solid, grid_dims);

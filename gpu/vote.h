@@ -34,6 +34,11 @@ struct AxisVotes {
 void AccumulateOpenPass(int axis, const BitVolume& exits, const BitVolume& entries,
                         const BitVolume& odd_exits, const BitVolume& odd_entries, AxisVotes* votes);
 
+// Bits over y of row (x, z) of a column mask of `axis` (MakeColumnMask layout): all zero for an
+// empty mask; the last word masked by `last_mask`.
+void ExpandColumnRow(const BitVolume& mask, int axis, uint32_t x, uint32_t z, size_t row_words,
+                     uint64_t last_mask, uint64_t* out);
+
 // Plain: solid where at least 2 of the 3 axes' `solid` say so.
 void VotePlain(const std::array<AxisVotes, 3>& axes, BitVolume* out);
 

@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <string>
+#include <thread>
 
 #include <glm/common.hpp>
 
+#include "gpu/cpu/crossing_sweep.h"
+#include "gpu/grid_space.h"
 #include "gpu/pass_plan.h"
 #include "gpu/slice_backend.h"
 #include "gpu/vote.h"
@@ -224,7 +227,9 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
     }
     // The plain vote and single axes take every group's parity as it is; the leak-aware vote
     // needs open groups drawn as exits and entries separately to see leaks and their sign.
-    const bool leak_aware = axes.size() == 3 && options.vote == Vote::kLeakAware;
+    const bool leak_aware = axes.size() == 3 && options.vote != Vote::kPlain;
+    const bool winding = axes.size() == 3 && options.vote == Vote::kWinding;
+    WindingCounts winding_counts;
     if (backend_->RendersWholeSolid()) {
       std::array<bool, 3> drawn{false, false, false};
       for (int axis : axes) drawn[axis] = true;
@@ -232,9 +237,11 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
       const uint32_t lo = window.lo.x;
       const uint32_t window_begin = std::clamp(x_begin, lo, window.hi.x) - lo;
       const uint32_t window_end = std::clamp(x_end, lo, window.hi.x) - lo;
-      const Status rendered = backend_->RenderSolid(drawn, leak_aware, row_sink, streamed,
-                                                    window_begin, window_end,
-                                                    &stats.passes, &stats.stage_ms, cancel);
+      const SolidVote vote = winding ? SolidVote::kWinding
+                             : leak_aware ? SolidVote::kLeakAware : SolidVote::kPlain;
+      const Status rendered = backend_->RenderSolid(drawn, vote, row_sink, streamed,
+                                                    window_begin, window_end, &stats.passes,
+                                                    &stats.stage_ms, &winding_counts, cancel);
       // The sink's error stopped the job, whatever the sweep saw after it (e.g. the
       // cancellation the sink's caller then made).
       RETURN_IF_ERROR(slab_status);
@@ -279,7 +286,34 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
         VoteLeakAware(votes, &volume);
       }
       stats.stage_ms["vote"] = MsSince(vote_start);
+      if (winding) {
+        // The backend's slicemaps do not carry crossing counts: the CPU refines (stage
+        // "winding"), rasterizing the Y columns as the backend does.
+        const Clock::time_point winding_start = Clock::now();
+        const bool exact = backend_->ExactGeometry();
+        std::vector<glm::dvec3> positions;
+        if (exact) {
+          positions = GridPositionsExact(prepared, job_grid);
+        } else {
+          const std::vector<glm::vec3> rounded = GridPositions(prepared, job_grid);
+          positions.assign(rounded.begin(), rounded.end());
+        }
+        SweepInput input;
+        input.mesh = &prepared;
+        input.plan = &plan;
+        input.positions = &positions;
+        input.subpixel_bits = exact ? kExactSubpixelBits : kGlSubpixelBits;
+        input.grid = job_grid;
+        input.threads = std::max(1u, std::thread::hardware_concurrency());
+        const std::array<const BitVolume*, 3> leaks{
+            votes[0].leaked ? &votes[0].leak : nullptr, votes[1].leaked ? &votes[1].leak : nullptr,
+            votes[2].leaked ? &votes[2].leak : nullptr};
+        RETURN_IF_ERROR(RefineSolidByWinding(input, leaks, cancel, &volume, &winding_counts));
+        stats.stage_ms["winding"] = MsSince(winding_start);
+      }
     }
+    stats.winding_evaluations = winding_counts.evaluations;
+    stats.winding_voxels = winding_counts.voxels;
   }
 
   if (options.mode != Mode::kSolid) {

@@ -26,6 +26,10 @@ namespace voxel::gpu {
 enum class Method { kGrouped, kTraditional, kAxisX, kAxisY, kAxisZ };
 enum class Mode { kSolid, kSurface, kSolidAndSurface };
 enum class Vote {
+  // The leak-aware vote, except where some axis's column leaks: there the generalized winding
+  // number of the mesh decides (w >= 1/2), evaluated only where it can change the answer
+  // (gpu/winding/winding_refiner.h). Without a leaking column, the leak-aware voxels exactly.
+  kWinding,
   kLeakAware,  // a group whose column crosses its surface an odd number of times abstains there
   kPlain,      // the paper: 2 of 3 axes, every group always votes
 };
@@ -72,6 +76,10 @@ struct VoxelizeStats {
   uint32_t open_groups = 0;
   std::array<uint32_t, 3> passes{0, 0, 0};  // draws per axis, counting bit ranges and tiles
   uint64_t solid_voxels = 0;
+  // Vote::kWinding: winding numbers evaluated (0 when no column leaked), and the voxels they
+  // decided (those in a leaking column).
+  uint64_t winding_evaluations = 0;
+  uint64_t winding_voxels = 0;
   std::map<std::string, double> stage_ms;   // prep, draw, readback, vote, surface, total
   std::string backend;                      // "gl: <renderer>" or "cpu"
 };

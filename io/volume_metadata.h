@@ -10,7 +10,7 @@ struct VolumeMetadata {
   std::string source;  // the input mesh's path, as given
   std::string mode;    // "solid", "surface" or "solid+surface"
   std::string method;  // e.g. "grouped", "traditional"
-  std::string vote;    // e.g. "leak-aware", "plain"
+  std::string vote;    // "winding", "leak-aware" or "plain"
   uint32_t groups = 0;  // parts after grouping
 };
 

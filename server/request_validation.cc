@@ -45,7 +45,8 @@ StatusOr<ValidatedOptions> ValidateOptions(const RequestOptions& in, const Reque
                            " exceeds the server's max_resolution of " +
                            std::to_string(limits.max_resolution));
 
-  // The numbers are the proto's (voxelizer.v1.Mode etc.); the gpu enums list them in order.
+  // The numbers are the proto's (voxelizer.v1.Mode etc.); the gpu enums list them in order (but
+  // for the vote's).
   switch (in.mode) {
     case 0: out.engine.mode = gpu::Mode::kSolid; break;
     case 1: out.engine.mode = gpu::Mode::kSurface; break;
@@ -63,6 +64,7 @@ StatusOr<ValidatedOptions> ValidateOptions(const RequestOptions& in, const Reque
   switch (in.vote) {
     case 0: out.engine.vote = gpu::Vote::kLeakAware; break;
     case 1: out.engine.vote = gpu::Vote::kPlain; break;
+    case 2: out.engine.vote = gpu::Vote::kWinding; break;
     default: return UnknownEnum("vote", in.vote);
   }
   switch (in.grouping) {

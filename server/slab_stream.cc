@@ -52,7 +52,8 @@ Status SlabStream::Queue(RunsChunk chunk, bool wait_for_room) {
   return Push(std::move(item), wait_for_room);
 }
 
-void SlabStream::End(const Status& outcome, std::map<std::string, double> stage_ms) {
+void SlabStream::End(const Status& outcome, std::map<std::string, double> stage_ms,
+                     SummaryCounts counts) {
   Status final_status = outcome;
   if (final_status.ok()) {
     if (std::optional<RunsChunk> last = chunker_.Flush())
@@ -64,6 +65,8 @@ void SlabStream::End(const Status& outcome, std::map<std::string, double> stage_
     const Clock::time_point t = Clock::now();
     summary->set_solid_voxels(checksum_.solid_voxels());
     summary->set_crc32(checksum_.Finish());
+    summary->set_winding_evaluations(counts.winding_evaluations);
+    summary->set_winding_voxels(counts.winding_voxels);
     stage_ms["encode"] += encode_ms_ + MsSince(t);
     for (const auto& [stage, ms] : stage_ms) (*summary->mutable_stage_ms())[stage] = ms;
     final_status = Push(std::move(item), /*wait_for_room=*/false);

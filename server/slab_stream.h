@@ -35,6 +35,12 @@
 
 namespace voxel::server {
 
+// Engine counts the summary carries as they are (VolumeSummary's fields of the same names).
+struct SummaryCounts {
+  uint64_t winding_evaluations = 0;
+  uint64_t winding_voxels = 0;
+};
+
 struct SlabStreamLimits {
   size_t chunk_bytes = kDefaultChunkBytes;         // VoxelRuns payload per message
   size_t buffer_bytes = size_t(64) << 20;          // queued runs before the producer waits
@@ -56,9 +62,10 @@ class SlabStream {
   // that is the producer at the time (the call before submission, then the worker).
   Status Progress(voxelizer::v1::Progress progress);
   // The job's outcome, the last item: OK queues the last runs and the summary (its crc32 and
-  // solid count are the stream's own; `stage_ms` joins the time spent encoding); an error is
-  // what the call finishes with. Called once, also when Start never was.
-  void End(const Status& outcome, std::map<std::string, double> stage_ms);
+  // solid count are the stream's own; `stage_ms` joins the time spent encoding; `counts` are
+  // copied in); an error is what the call finishes with. Called once, also when Start never was.
+  void End(const Status& outcome, std::map<std::string, double> stage_ms,
+           SummaryCounts counts = {});
 
   // Writer side (the reactor, or `resume`'s caller).
   enum class Step { kWrite, kFinish, kWait };

@@ -317,9 +317,12 @@ void VoxelizeCall::OnJobDone(StatusOr<gpu::VoxelizeStats> stats, double queue_ms
   if (state_.metrics != nullptr) state_.metrics->ObserveQueueWait(queue_ms / 1000.0);
   std::map<std::string, double> stage_ms;
   stage_ms["queue"] = queue_ms;
+  SummaryCounts counts;
   if (stats.ok()) {
     const gpu::VoxelizeStats& s = stats.value();
     for (const auto& [stage, ms] : s.stage_ms) stage_ms[stage] = ms;
+    counts.winding_evaluations = s.winding_evaluations;
+    counts.winding_voxels = s.winding_voxels;
     spdlog::info("job={} voxelized on {}: {} solid voxels, {} groups, {} passes, {:.1f} ms",
                  job_id_, s.backend, s.solid_voxels, s.groups,
                  s.passes[0] + s.passes[1] + s.passes[2],
@@ -327,7 +330,7 @@ void VoxelizeCall::OnJobDone(StatusOr<gpu::VoxelizeStats> stats, double queue_ms
   }
   stage_ms.erase("total");  // the engine's total; the call's is set as the summary leaves
   // The last use of *this here: the stream may finish the call from here on.
-  stream_->End(stats.status(), std::move(stage_ms));
+  stream_->End(stats.status(), std::move(stage_ms), counts);
 }
 
 void VoxelizeCall::OnWriteDone(bool ok) {

@@ -31,6 +31,7 @@ add_executable(gpu_tests
   gpu/mesh_prep_test.cc
   gpu/pass_plan_test.cc
   gpu/vote_test.cc
+  gpu/winding/winding_vote_test.cc
 )
 target_link_libraries(gpu_tests PRIVATE voxel_engine voxel_io voxel_test_shapes GTest::gtest_main)
 target_compile_definitions(gpu_tests PRIVATE VOXEL_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data")

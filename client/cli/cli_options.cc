@@ -138,9 +138,11 @@ void DefineFlags(CLI::App& app, CliOptions& o) {
             "solid (default) | surface (voxels touched by a triangle) |\n"
             "solid+surface (their union)")
       ->option_text("M");
-  AddChoice(app, "--vote", &o.job.engine.vote, &gpu::ParseVote, "must be leak-aware or plain",
+  AddChoice(app, "--vote", &o.job.engine.vote, &gpu::ParseVote, "must be winding, leak-aware or plain",
             "leak-aware (default): a part whose column crosses its surface an\n"
-            "odd number of times abstains there; plain: every part always votes")
+            "odd number of times abstains there; winding: leak-aware, and where\n"
+            "a column leaks the mesh's generalized winding number decides (most\n"
+            "accurate on open meshes, slower); plain: every part always votes")
       ->option_text("V");
   AddChoice(app, "--grouping", &o.job.engine.grouping, &gpu::ParseGrouping, "must be adaptive or components",
             "adaptive (default) joins open pieces whose seams coincide;\n"

@@ -28,6 +28,8 @@ struct FileVoxelizer::Voxelized {
   int64_t open_groups = -1;  // local runs only
   uint32_t passes = 0;
   uint64_t solid = 0;
+  uint64_t winding_evaluations = 0;  // the winding vote's (0 for the others)
+  uint64_t winding_voxels = 0;
   std::string where;   // backend, or server and job id
   std::string upload;  // remote: bytes and quantization
   std::vector<std::pair<std::string, double>> stage_ms;  // in the order they happened
@@ -187,6 +189,8 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunLocal(const PlannedFile& fi
   out.open_groups = s.open_groups;
   out.passes = s.passes[0] + s.passes[1] + s.passes[2];
   out.solid = s.solid_voxels;
+  out.winding_evaluations = s.winding_evaluations;
+  out.winding_voxels = s.winding_voxels;
   out.where = s.backend;
   // The engine's own "total" is the voxelize stage here; "total" is the whole file's.
   for (const auto& [name, ms] : s.stage_ms) out.stage_ms.emplace_back(name == "total" ? "voxelize" : name, ms);
@@ -235,6 +239,8 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunRemote(const PlannedFile& f
     out.groups = r.header.groups();
     out.passes = r.header.passes();
     out.solid = r.summary.solid_voxels();
+    out.winding_evaluations = r.summary.winding_evaluations();
+    out.winding_voxels = r.summary.winding_voxels();
     out.where = where;
     out.first_runs_ms = r.first_runs_ms;
     for (const auto& [name, ms] : r.summary.stage_ms()) out.stage_ms.emplace_back("server." + name, ms);
@@ -392,6 +398,8 @@ FileResult FileVoxelizer::Run(const PlannedFile& file, unsigned worker, const St
     j["passes"] = v.passes;
     j["dims"] = {v.grid.dims.x, v.grid.dims.y, v.grid.dims.z};
     j["solid_voxels"] = v.solid;
+    j["winding_evaluations"] = v.winding_evaluations;
+    j["winding_voxels"] = v.winding_voxels;
     j["backend"] = v.where;
     if (!v.upload.empty()) j["upload"] = v.upload;
     j["attempts"] = result.attempts;

@@ -65,7 +65,11 @@ v1::VoxelizeOptions ToWireOptions(const JobSettings& settings, const std::string
     case gpu::Method::kAxisY: o.set_method(v1::METHOD_AXIS_Y); break;
     case gpu::Method::kAxisZ: o.set_method(v1::METHOD_AXIS_Z); break;
   }
-  o.set_vote(e.vote == gpu::Vote::kPlain ? v1::VOTE_PLAIN : v1::VOTE_LEAK_AWARE);
+  switch (e.vote) {
+    case gpu::Vote::kWinding: o.set_vote(v1::VOTE_WINDING); break;
+    case gpu::Vote::kLeakAware: o.set_vote(v1::VOTE_LEAK_AWARE); break;
+    case gpu::Vote::kPlain: o.set_vote(v1::VOTE_PLAIN); break;
+  }
   o.set_grouping(e.grouping == gpu::Grouping::kComponents ? v1::GROUPING_COMPONENTS
                                                           : v1::GROUPING_ADAPTIVE);
   o.set_label(ValidUtf8(label));

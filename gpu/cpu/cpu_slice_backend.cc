@@ -162,11 +162,11 @@ Status CpuSliceBackend::RenderPass(int axis, uint32_t pass_index, const PassOutp
   return Status::Ok();
 }
 
-Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, bool leak_aware,
+Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, SolidVote vote,
                                     const SolidRowSink& rows, bool ordered, uint32_t x_begin,
                                     uint32_t x_end, std::array<uint32_t, 3>* draws,
                                     std::map<std::string, double>* stage_ms,
-                                    const CancelToken& cancel) {
+                                    WindingCounts* winding, const CancelToken& cancel) {
   if (mesh_ == nullptr) return FailedPrecondition("cpu backend: no job; call Begin first");
   SweepInput input;
   input.mesh = mesh_;
@@ -179,7 +179,8 @@ Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, bool leak_a
   input.run_crossings = run_crossings_;
   SweepSpec spec;
   spec.axes = axes;
-  spec.leak_aware = leak_aware;
+  spec.leak_aware = vote != SolidVote::kPlain;
+  spec.winding = vote == SolidVote::kWinding;
   spec.ordered = ordered;
   spec.x_begin = x_begin;
   spec.x_end = x_end;
@@ -196,7 +197,10 @@ Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, bool leak_a
   // the columns is where the vote happens.
   (*stage_ms)["draw"] = times.crossings_ms;
   (*stage_ms)["readback"] = 0.0;
-  (*stage_ms)["vote"] = times.sweep_ms;
+  (*stage_ms)["vote"] = times.sweep_ms - times.winding_ms;
+  if (spec.winding) (*stage_ms)["winding"] = times.winding_ms;
+  winding->evaluations += times.winding_evaluations;
+  winding->voxels += times.winding_voxels;
   return Status::Ok();
 }
 

@@ -36,9 +36,11 @@ class CpuSliceBackend final : public SliceBackend {
   Status RenderSurface(BitVolume* surface, const CancelToken& cancel) override;
   // The crossing sweep (crossing_sweep.h), unless turned off to drive RenderPass per pass.
   bool RendersWholeSolid() const override { return sweep_; }
-  Status RenderSolid(const std::array<bool, 3>& axes, bool leak_aware, const SolidRowSink& rows,
+  bool ExactGeometry() const override { return precision_ == CpuPrecision::kExact; }
+  Status RenderSolid(const std::array<bool, 3>& axes, SolidVote vote, const SolidRowSink& rows,
                      bool ordered, uint32_t x_begin, uint32_t x_end, std::array<uint32_t, 3>* draws,
-                     std::map<std::string, double>* stage_ms, const CancelToken& cancel) override;
+                     std::map<std::string, double>* stage_ms, WindingCounts* winding,
+                     const CancelToken& cancel) override;
   // false: the engine drives RenderPass pass by pass (the GL backend's path), for comparison.
   void set_sweep(bool sweep) { sweep_ = sweep; }
 

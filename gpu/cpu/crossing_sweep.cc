@@ -6,6 +6,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstring>
+#include <bit>
 #include <mutex>
 
 #include "common/huge_page_allocator.h"
@@ -15,6 +16,7 @@
 #include "gpu/parallel_for.h"
 #include "gpu/vote.h"
 #include "gpu/voxelizer.h"
+#include "gpu/winding/winding_refiner.h"
 
 namespace voxel::gpu {
 namespace {
@@ -58,6 +60,19 @@ struct JobTables {
   std::vector<uint32_t> group_of_triangle;
   std::vector<uint32_t> pass_of_group;
 };
+
+JobTables MakeJobTables(const PreparedMesh& mesh, const PassPlan& plan) {
+  JobTables tables;
+  tables.group_of_triangle.resize(mesh.triangles.size());
+  for (uint32_t g = 0; g < mesh.groups.size(); ++g) {
+    const Group& group = mesh.groups[g];
+    std::fill_n(tables.group_of_triangle.begin() + group.first_triangle, group.triangle_count, g);
+  }
+  tables.pass_of_group.resize(mesh.groups.size());
+  for (uint32_t p = 0; p < plan.passes.size(); ++p)
+    for (uint32_t g : plan.passes[p].groups) tables.pass_of_group[g] = p;
+  return tables;
+}
 
 // The slab range [x_begin, x_end) of Y and Z crossings one collection holds; X always holds
 // every column.
@@ -190,6 +205,25 @@ class ColumnResolver {
   ColumnResolver(const PassPlan& plan, const JobTables& tables, int axis, uint32_t n, bool split_open)
       : plan_(plan), tables_(tables), axis_(axis), n_(n), split_open_(split_open) {}
 
+  // Whether Resolve would say the column leaks: some split (open) pass crosses it an odd number
+  // of times.
+  bool Leaks(const Crossing* begin, const Crossing* end) {
+    if (!split_open_) return false;
+    passes_.clear();
+    for (const Crossing* c = begin; c != end; ++c) {
+      const uint32_t pass = tables_.pass_of_group[c->group_front >> 1];
+      if (plan_.passes[pass].open) passes_.push_back(pass);
+    }
+    std::sort(passes_.begin(), passes_.end());
+    for (size_t i = 0; i < passes_.size();) {
+      size_t j = i;
+      while (j < passes_.size() && passes_[j] == passes_[i]) ++j;
+      if ((j - i) & 1) return true;
+      i = j;
+    }
+    return false;
+  }
+
   // Calls toggle(k, mask) for each position k < n where signals change (mask: kSolid, kFull,
   // kHalf bits), and returns whether the column leaks.
   template <typename Toggle>
@@ -288,7 +322,7 @@ class ColumnResolver {
   const bool split_open_;
   std::vector<Slot> slots_;
   std::vector<Event> events_;
-
+  std::vector<uint32_t> passes_;
 };
 
 
@@ -455,6 +489,80 @@ void ResolveXColumns(const SweepInput& in, const JobTables& tables, bool split_o
     for (auto& part : parts) Release(&part);
 }
 
+// Winding: for the slabs of `run`, the voxels in a leaking column of any axis (X: the X leak
+// plane; Y and Z: the run's columns, with the leak test the sweep's resolvers make) into
+// *uncertain, and the winding number's verdict on them into *decided (rows (x - run.x_begin) *
+// nz + z). Makes the refiner the first time a run has such voxels. *any: whether it had.
+Status DecideLeakingVoxels(const SweepInput& in, const JobTables& tables, SlabRange run,
+                           SlabRange y_slabs, const SweepWorkspace::Buffers& buffers,
+                           const CancelToken& cancel, std::unique_ptr<WindingRefiner>* refiner,
+                           std::vector<uint64_t>* uncertain, std::vector<uint64_t>* decided,
+                           bool* any) {
+  const glm::uvec3 d = in.grid.dims;
+  const size_t rw = (size_t(d.y) + 63) / 64;
+  const uint64_t last_mask = d.y % 64 == 0 ? ~uint64_t(0) : (uint64_t(1) << (d.y % 64)) - 1;
+  const uint32_t width = run.x_end - run.x_begin;
+  uncertain->assign(size_t(width) * d.z * rw, 0);
+  const AxisCrossings& y_axis = buffers.axes[1];
+  const AxisCrossings& z_axis = buffers.axes[2];
+  std::atomic<bool> found{false};
+  ParallelForChunks(width, in.threads, 4, [&](size_t, size_t xb, size_t xe) {
+    ColumnResolver y_leaks(*in.plan, tables, 1, d.y, true), z_leaks(*in.plan, tables, 2, d.z, true);
+    std::vector<uint64_t> z_bits(rw);
+    bool local = false;
+    for (uint32_t x = run.x_begin + uint32_t(xb); x < run.x_begin + xe; ++x) {
+      std::fill(z_bits.begin(), z_bits.end(), 0);
+      const Crossing* zc = z_axis.crossings.data();
+      for (uint32_t y = 0; y < d.y; ++y) {
+        const uint32_t key = y + d.y * (x - run.x_begin);
+        if (z_leaks.Leaks(zc + z_axis.offsets[key], zc + z_axis.offsets[key + 1]))
+          z_bits[y >> 6] |= uint64_t(1) << (y & 63);
+      }
+      const Crossing* yc = y_axis.crossings.data();
+      for (uint32_t z = 0; z < d.z; ++z) {
+        const uint32_t key = z + d.z * (x - y_slabs.x_begin);
+        const bool y_leak = y_leaks.Leaks(yc + y_axis.offsets[key], yc + y_axis.offsets[key + 1]);
+        uint64_t* row = &(*uncertain)[(size_t(x - run.x_begin) * d.z + z) * rw];
+        const uint64_t* x_leak = &buffers.x_leak[size_t(z) * rw];
+        uint64_t seen = 0;
+        for (size_t w = 0; w < rw; ++w) {
+          row[w] = x_leak[w] | z_bits[w] | (y_leak ? ~uint64_t(0) : 0);
+          if (w + 1 == rw) row[w] &= last_mask;
+          seen |= row[w];
+        }
+        local |= seen != 0;
+      }
+    }
+    if (local) found = true;
+  });
+  *any = found;
+  if (!*any) return Status::Ok();
+  RETURN_IF_ERROR(cancel.Check());
+  if (!*refiner) {
+    ASSIGN_OR_RETURN(*refiner, WindingRefiner::Create(*in.mesh, *in.positions, d, in.winding_options));
+  }
+  decided->assign(uncertain->size(), 0);
+  const YColumnCrossings columns = [&](uint32_t x, uint32_t z, std::vector<ColumnCrossing>* out) {
+    const uint32_t key = z + d.z * (x - y_slabs.x_begin);
+    for (uint32_t i = y_axis.offsets[key]; i < y_axis.offsets[key + 1]; ++i) {
+      const Crossing& c = y_axis.crossings[i];
+      out->push_back({c.k0, (c.group_front & 1) ? -1 : 1});
+    }
+  };
+  // Threads take whole cells of slabs, so that no corner plane is evaluated twice.
+  const uint32_t cell = (*refiner)->cell();
+  const uint32_t first_cell = run.x_begin / cell, cells = (run.x_end - 1) / cell + 1 - first_cell;
+  const size_t row_stride = size_t(d.z) * rw;
+  ParallelForChunks(cells, in.threads, 1, [&](size_t, size_t cb, size_t ce) {
+    const uint32_t xb = std::max(run.x_begin, uint32_t((first_cell + cb) * cell));
+    const uint32_t xe = std::min(run.x_end, uint32_t((first_cell + ce) * cell));
+    if (xb >= xe) return;
+    const size_t at = size_t(xb - run.x_begin) * row_stride;
+    (*refiner)->Decide(xb, xe, uncertain->data() + at, columns, decided->data() + at);
+  });
+  return cancel.Check();
+}
+
 }  // namespace
 
 Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken& cancel,
@@ -465,20 +573,16 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   const PassPlan& plan = *in.plan;
   const bool vote3 = spec.axes[0] && spec.axes[1] && spec.axes[2];
   const bool split_open = vote3 && spec.leak_aware;
+  bool any_open = false;
+  for (const Pass& pass : plan.passes) any_open |= pass.open;
+  // Only an open pass can leak, so only then is there anything for the winding number to decide.
+  const bool winding = split_open && spec.winding && any_open;
   const SlabRange range{std::min(spec.x_begin, d.x), std::min(spec.x_end, d.x)};
   if (range.x_begin >= range.x_end) return Status::Ok();
   SweepWorkspace::Buffers& buffers = *workspace->buffers;
   buffers.peak = buffers.Bytes();
 
-  JobTables tables;
-  tables.group_of_triangle.resize(in.mesh->triangles.size());
-  for (uint32_t g = 0; g < in.mesh->groups.size(); ++g) {
-    const Group& group = in.mesh->groups[g];
-    std::fill_n(tables.group_of_triangle.begin() + group.first_triangle, group.triangle_count, g);
-  }
-  tables.pass_of_group.resize(in.mesh->groups.size());
-  for (uint32_t p = 0; p < plan.passes.size(); ++p)
-    for (uint32_t g : plan.passes[p].groups) tables.pass_of_group[g] = p;
+  const JobTables tables = MakeJobTables(*in.mesh, plan);
 
   // Y and Z crossings are collected a run of slabs at a time, so that a huge grid holds only a
   // run's; the X columns run through every slab and are collected whole, first.
@@ -492,7 +596,19 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     }
     runs = PlanSlabRanges(in, spans, range, in.run_crossings);
   }
-  const bool release = runs.size() > 1;  // a large job: free what is done with as it goes
+  const size_t rw_words = (size_t(d.y) + 63) / 64;
+  uint32_t cell = 1;
+  if (winding) {
+    // The refinement's two bit planes per slab (uncertain, decided) are held a run at a time.
+    cell = WindingRefiner::CellFor(d, in.winding_options);
+    const uint64_t slab_bytes = 2 * uint64_t(d.z) * rw_words * sizeof(uint64_t);
+    const uint32_t width = uint32_t(std::max<uint64_t>(cell, kWindingRunBytes / slab_bytes / cell * cell));
+    std::vector<SlabRange> narrow;
+    for (const SlabRange& r : runs)
+      for (uint32_t b = r.x_begin; b < r.x_end; b += width) narrow.push_back({b, std::min(r.x_end, b + width)});
+    runs.swap(narrow);
+  }
+  const bool release = runs.size() > 1 && !winding;  // a large job: free what is done with as it goes
   std::array<AxisCrossings, 3>& axes = buffers.axes;
   const size_t rw = (size_t(d.y) + 63) / 64;
   std::vector<uint64_t>& x_leak = buffers.x_leak;
@@ -529,6 +645,13 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   std::condition_variable turn_changed;
   uint32_t next_slab = range.x_begin;  // ordered: the slab whose rows go to the sink next
   SlabRange run;                       // the run whose Y and Z crossings are collected
+  SlabRange y_slabs;                   // its Y columns (with winding, a little beyond it)
+  // Winding: per run, the voxels of leaking columns and what the winding number says of them.
+  std::unique_ptr<WindingRefiner> refiner;
+  std::vector<uint64_t> uncertain, decided;
+  bool run_uncertain = false;
+  std::atomic<uint64_t> winding_voxels{0};
+  double winding_ms = 0.0;
   auto sweep_slab = [&](SweepThreadState& state, uint32_t x) -> bool {
     if ((state.slabs_done++ & 7) == 0 && !cancel.Check().ok()) {
       std::lock_guard<std::mutex> lock(turn_mutex);
@@ -551,7 +674,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
       const Crossing* c = axes[1].crossings.data();
       const BigVector<uint32_t>& offsets = axes[1].offsets;
       for (uint32_t z = 0; z < d.z; ++z) {
-        const uint32_t key = z + d.z * (x - run.x_begin);
+        const uint32_t key = z + d.z * (x - y_slabs.x_begin);
         slab.y_leak_rows[z] = y_resolver.Resolve(
             c + offsets[key], c + offsets[key + 1], [&](uint32_t k, uint8_t mask) {
               for (uint8_t bit : {kSolid, kFull, kHalf})
@@ -594,6 +717,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
         }
     }
     const int only = spec.axes[0] ? 0 : spec.axes[1] ? 1 : 2;
+    uint64_t slab_winding_voxels = 0;
     for (uint32_t z = 0; z < d.z; ++z) {
       uint64_t* o = &state.out_rows[size_t(z) * rw];
       // s[0] is read only when the X axis is drawn (it is one of the three, or the only one).
@@ -609,6 +733,8 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
         const uint64_t* full[3] = {&x_state[1][size_t(z) * rw], slab.Row(1, 1, z), slab.Row(2, 1, z)};
         const uint64_t* half[3] = {&x_state[2][size_t(z) * rw], slab.Row(1, 2, z), slab.Row(2, 2, z)};
         const uint64_t y_leak = slab.y_leak_rows[z] ? ~uint64_t(0) : 0;
+        const uint64_t* decided_row =
+            run_uncertain ? &decided[(size_t(x - run.x_begin) * d.z + z) * rw] : nullptr;
         for (size_t w = 0; w < rw; ++w) {
           const uint64_t sw[3] = {s[0][w], s[1][w], s[2][w]};
           const uint64_t lw[3] = {x_leak[size_t(z) * rw + w], y_leak, slab.z_leak_bits[w]};
@@ -619,10 +745,16 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
           const uint64_t fw[3] = {full[0][w], full[1][w], full[2][w]};
           const uint64_t hw[3] = {half[0][w], half[1][w], half[2][w]};
           o[w] = LeakAwareVoteWord(sw, lw, fw, hw);
+          if (decided_row != nullptr) {
+            const uint64_t u = lw[0] | lw[1] | lw[2];
+            o[w] = (o[w] & ~u) | (decided_row[w] & u);
+            slab_winding_voxels += std::popcount(w + 1 == rw ? u & last_mask : u);
+          }
         }
       }
       o[rw - 1] &= last_mask;
     }
+    if (slab_winding_voxels) winding_voxels += slab_winding_voxels;
     if (workers > 0) {
       std::unique_lock<std::mutex> lock(turn_mutex);
       turn_changed.wait(lock, [&] { return next_slab == x || cancelled; });
@@ -661,24 +793,38 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   std::vector<uint32_t> run_triangles;
   for (const SlabRange& next : runs) {
     run = next;
+    y_slabs = run;
+    if (winding) {
+      // The refinement's cells are aligned to the grid: their corners reach a little beyond.
+      y_slabs.x_begin = run.x_begin / cell * cell;
+      y_slabs.x_end = uint32_t(std::min<uint64_t>(uint64_t((run.x_end - 1) / cell * cell) + cell, d.x - 1) + 1);
+    }
     const Clock::time_point collect_start = Clock::now();
     const uint32_t* triangles = nullptr;
     size_t count = in.mesh->triangles.size();
     if (runs.size() > 1) {
       run_triangles.clear();
       for (uint32_t t = 0; t < spans.size(); ++t)
-        if (spans[t].x_begin < run.x_end && run.x_begin < spans[t].x_end) run_triangles.push_back(t);
+        if (spans[t].x_begin < y_slabs.x_end && y_slabs.x_begin < spans[t].x_end) run_triangles.push_back(t);
       triangles = run_triangles.data();
       count = run_triangles.size();
     }
     for (int axis = 1; axis < 3; ++axis) {
       if (!spec.axes[axis]) continue;
       RETURN_IF_ERROR(cancel.Check());
-      RETURN_IF_ERROR(CollectCrossings(in, tables, axis, split_open, triangles, count, run, cancel,
-                                       &buffers.keyed_parts, &axes[axis]));
+      RETURN_IF_ERROR(CollectCrossings(in, tables, axis, split_open, triangles, count,
+                                       axis == 1 ? y_slabs : run, cancel, &buffers.keyed_parts,
+                                       &axes[axis]));
       buffers.NotePeak();
     }
     collect_ms += MsSince(collect_start);
+    run_uncertain = false;
+    if (winding) {
+      const Clock::time_point winding_start = Clock::now();
+      RETURN_IF_ERROR(DecideLeakingVoxels(in, tables, run, y_slabs, buffers, cancel, &refiner,
+                                          &uncertain, &decided, &run_uncertain));
+      winding_ms += MsSince(winding_start);
+    }
     const uint32_t width = run.x_end - run.x_begin;
     if (workers > 0) {
       // Every thread runs, even one without a slab in this run: the turns need them all.
@@ -700,6 +846,66 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   }
   times->crossings_ms += collect_ms;
   times->sweep_ms = MsSince(sweep_start) - collect_ms;
+  times->winding_ms = winding_ms;
+  times->winding_voxels = winding_voxels;
+  if (refiner) times->winding_evaluations = refiner->evaluations();
+  return Status::Ok();
+}
+
+Status RefineSolidByWinding(const SweepInput& in, const std::array<const BitVolume*, 3>& leaks,
+                            const CancelToken& cancel, BitVolume* solid, WindingCounts* counts) {
+  const glm::uvec3 d = in.grid.dims;
+  const size_t rw = (size_t(d.y) + 63) / 64;
+  const uint64_t last_mask = d.y % 64 == 0 ? ~uint64_t(0) : (uint64_t(1) << (d.y % 64)) - 1;
+  std::vector<uint64_t> uncertain(size_t(d.x) * d.z * rw, 0);
+  bool any = false;
+  std::vector<uint64_t> row(rw);
+  for (uint32_t x = 0; x < d.x; ++x)
+    for (uint32_t z = 0; z < d.z; ++z) {
+      uint64_t* u = &uncertain[(size_t(x) * d.z + z) * rw];
+      for (int axis = 0; axis < 3; ++axis) {
+        if (leaks[axis] == nullptr || leaks[axis]->word_count() == 0) continue;
+        ExpandColumnRow(*leaks[axis], axis, x, z, rw, last_mask, row.data());
+        for (size_t w = 0; w < rw; ++w) u[w] |= row[w];
+      }
+      for (size_t w = 0; w < rw; ++w) any |= u[w] != 0;
+    }
+  if (!any) return Status::Ok();
+  JobTables tables = MakeJobTables(*in.mesh, *in.plan);
+  AxisCrossings y_axis;
+  KeyedParts parts;
+  RETURN_IF_ERROR(CollectCrossings(in, tables, 1, /*split_open=*/true, nullptr,
+                                   in.mesh->triangles.size(), {0, d.x}, cancel, &parts, &y_axis));
+  ASSIGN_OR_RETURN(std::unique_ptr<WindingRefiner> refiner,
+                   WindingRefiner::Create(*in.mesh, *in.positions, d, in.winding_options));
+  std::vector<uint64_t> decided(uncertain.size(), 0);
+  const YColumnCrossings columns = [&](uint32_t x, uint32_t z, std::vector<ColumnCrossing>* out) {
+    const uint32_t key = z + d.z * x;
+    for (uint32_t i = y_axis.offsets[key]; i < y_axis.offsets[key + 1]; ++i) {
+      const Crossing& c = y_axis.crossings[i];
+      out->push_back({c.k0, (c.group_front & 1) ? -1 : 1});
+    }
+  };
+  const uint32_t cell = refiner->cell();
+  const uint32_t cells = (d.x - 1) / cell + 1;
+  const size_t row_stride = size_t(d.z) * rw;
+  ParallelForChunks(cells, in.threads, 1, [&](size_t, size_t cb, size_t ce) {
+    const uint32_t xb = uint32_t(cb * cell), xe = std::min(d.x, uint32_t(ce * cell));
+    if (xb < xe)
+      refiner->Decide(xb, xe, uncertain.data() + xb * row_stride, columns, decided.data() + xb * row_stride);
+  });
+  RETURN_IF_ERROR(cancel.Check());
+  for (uint32_t x = 0; x < d.x; ++x)
+    for (uint32_t z = 0; z < d.z; ++z) {
+      const uint64_t* u = &uncertain[(size_t(x) * d.z + z) * rw];
+      const uint64_t* v = &decided[(size_t(x) * d.z + z) * rw];
+      uint64_t* o = solid->Row(x, z);
+      for (size_t w = 0; w < rw; ++w) {
+        o[w] = (o[w] & ~u[w]) | (v[w] & u[w]);
+        counts->voxels += std::popcount(u[w]);
+      }
+    }
+  counts->evaluations += refiner->evaluations();
   return Status::Ok();
 }
 

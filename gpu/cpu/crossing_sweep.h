@@ -23,6 +23,7 @@
 #include "gpu/mesh_prep.h"
 #include "gpu/pass_plan.h"
 #include "gpu/slice_backend.h"
+#include "gpu/winding/winding_refiner.h"
 
 namespace voxel::gpu {
 
@@ -31,6 +32,9 @@ class CancelToken;
 struct SweepSpec {
   std::array<bool, 3> axes{true, true, true};  // axes drawn; one alone is taken as the result
   bool leak_aware = true;                      // with all three axes: gpu/vote.h's leak-aware vote
+  // With leak_aware: voxels in a leaking column of any axis are decided by the mesh's winding
+  // number instead (gpu/winding/winding_refiner.h); the others keep the leak-aware vote.
+  bool winding = false;
   // Rows reach the sink in order (x ascending, then z) and one at a time, for streaming;
   // otherwise in any order from several threads.
   bool ordered = false;
@@ -52,11 +56,15 @@ struct SweepInput {
   // The Y and Z crossings held at once, about: slabs are swept in runs whose crossings fit, so
   // that memory stays bounded on huge grids (the X crossings are held whole). 0: one run.
   uint64_t run_crossings = kSweepRunCrossings;
+  WindingRefineOptions winding_options;  // SweepSpec::winding
 };
 
 struct SweepTimes {
   double crossings_ms = 0.0;  // rasterization and sorting by column
-  double sweep_ms = 0.0;      // column resolution and the vote, slab by slab
+  double sweep_ms = 0.0;      // column resolution and the vote, slab by slab (with winding_ms)
+  double winding_ms = 0.0;    // SweepSpec::winding: building the evaluator and deciding
+  uint64_t winding_evaluations = 0;
+  uint64_t winding_voxels = 0;  // voxels in leaking columns, decided by the winding number
 };
 
 // The crossings and toggle buffers of one job, kept between jobs so that a warm backend does
@@ -85,5 +93,12 @@ class SweepWorkspace {
 // checked between axes and slab chunks.
 Status SweepSolid(const SweepInput& input, const SweepSpec& spec, const CancelToken& cancel,
                   SweepWorkspace* workspace, const SolidRowSink& sink, SweepTimes* times);
+
+// The winding vote for a solid made pass by pass and voted leak-aware (the GL backend's path:
+// it hands the refinement to the CPU): the voxels of *solid in a leaking column of any axis
+// (`leaks`: the axes' AxisVotes::leak masks, MakeColumnMask layout; empty when the axis did not
+// leak) decided by the winding number, as SweepSolid with SweepSpec::winding decides them.
+Status RefineSolidByWinding(const SweepInput& input, const std::array<const BitVolume*, 3>& leaks,
+                            const CancelToken& cancel, BitVolume* solid, WindingCounts* counts);
 
 }  // namespace voxel::gpu

@@ -44,7 +44,10 @@ def _parser() -> argparse.ArgumentParser:
     method = p.add_argument_group("method (as the voxelize command's)")
     method.add_argument("--mode", choices=MODES, default="solid")
     method.add_argument("--method", choices=METHODS, default="grouped")
-    method.add_argument("--vote", choices=VOTES, default="leak-aware")
+    method.add_argument("--vote", choices=VOTES, default="leak-aware",
+                        help="leak-aware (default): a part whose column crosses it an odd number "
+                             "of times abstains; winding: leak-aware, and where a column leaks the "
+                             "mesh's winding number decides (slower); plain: 2 of 3 axes")
     method.add_argument("--grouping", choices=GROUPINGS, default="adaptive")
     method.add_argument("--no-batching", action="store_true",
                         help="one pass per part instead of sharing passes")
@@ -76,6 +79,8 @@ def _summary(result: VoxelizeResult, outputs: Sequence[str]) -> dict:
             "voxel_size": result.voxel_size, "solid_voxels": result.stats.solid_voxels,
             "groups": result.stats.groups, "passes": result.stats.passes,
             "triangles": result.stats.triangles, "job_id": result.stats.job_id,
+            "winding_evaluations": result.stats.winding_evaluations,
+            "winding_voxels": result.stats.winding_voxels,
             "stage_ms": result.stats.stage_ms, "outputs": list(outputs)}
 
 

@@ -8,7 +8,7 @@ MODES = {"solid": pb.MODE_SOLID, "surface": pb.MODE_SURFACE,
          "solid+surface": pb.MODE_SOLID_AND_SURFACE}
 METHODS = {"grouped": pb.METHOD_GROUPED, "traditional": pb.METHOD_TRADITIONAL,
            "x": pb.METHOD_AXIS_X, "y": pb.METHOD_AXIS_Y, "z": pb.METHOD_AXIS_Z}
-VOTES = {"leak-aware": pb.VOTE_LEAK_AWARE, "plain": pb.VOTE_PLAIN}
+VOTES = {"winding": pb.VOTE_WINDING, "leak-aware": pb.VOTE_LEAK_AWARE, "plain": pb.VOTE_PLAIN}
 GROUPINGS = {"adaptive": pb.GROUPING_ADAPTIVE, "components": pb.GROUPING_COMPONENTS}
 
 Bounds = tuple[Sequence[float], Sequence[float]]

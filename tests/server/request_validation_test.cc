@@ -94,6 +94,27 @@ TEST(RequestValidationTest, ValidOptionsMapToTheEngine) {
   EXPECT_EQ(v->grid.max_voxels, 1000000u);
 }
 
+TEST(RequestValidationTest, VotesMapByTheirProtoNumbers) {
+  // VOTE_LEAK_AWARE = 0 (the default), VOTE_PLAIN = 1, VOTE_WINDING = 2; 3 and above, and
+  // negative values, are unknown.
+  const std::pair<int, gpu::Vote> votes[] = {
+      {0, gpu::Vote::kLeakAware}, {1, gpu::Vote::kPlain}, {2, gpu::Vote::kWinding}};
+  for (const auto& [number, vote] : votes) {
+    RequestOptions o = WithResolution(8);
+    o.vote = number;
+    StatusOr<ValidatedOptions> v = ValidateOptions(o, RequestLimits{});
+    ASSERT_TRUE(v.ok()) << number << ": " << v.status().ToString();
+    EXPECT_EQ(v->engine.vote, vote) << number;
+  }
+  EXPECT_EQ(ValidateOptions(WithResolution(8), RequestLimits{})->engine.vote, gpu::Vote::kLeakAware)
+      << "an unset vote is the leak-aware vote";
+  for (int bad : {3, -1}) {
+    RequestOptions o = WithResolution(8);
+    o.vote = bad;
+    ExpectInvalid(o, "options.vote");
+  }
+}
+
 TEST(RequestValidationTest, GridOverTheVoxelLimitIsResourceExhausted) {
   StatusOr<ValidatedOptions> v = ValidateOptions(WithResolution(200), RequestLimits{4096, 1000});
   ASSERT_TRUE(v.ok());

@@ -60,16 +60,17 @@ class FailsMidStreamBackend final : public gpu::SliceBackend {
     return inner_.RenderPass(axis, pass, out, draws, cancel);
   }
   bool RendersWholeSolid() const override { return true; }
-  Status RenderSolid(const std::array<bool, 3>& axes, bool leak_aware, const gpu::SolidRowSink& rows,
+  Status RenderSolid(const std::array<bool, 3>& axes, gpu::SolidVote vote, const gpu::SolidRowSink& rows,
                      bool ordered, uint32_t x_begin, uint32_t x_end, std::array<uint32_t, 3>* draws,
-                     std::map<std::string, double>* stage_ms, const gpu::CancelToken& cancel) override {
+                     std::map<std::string, double>* stage_ms, gpu::WindingCounts* winding,
+                     const gpu::CancelToken& cancel) override {
     const bool fail = failures_->fetch_sub(1) > 0;
     uint32_t passed = 0;
     const gpu::SolidRowSink some = [&](uint32_t x, uint32_t z, const uint64_t* bits) {
       if (!fail || passed++ < rows_) rows(x, z, bits);
     };
-    RETURN_IF_ERROR(inner_.RenderSolid(axes, leak_aware, some, ordered, x_begin, x_end, draws,
-                                       stage_ms, cancel));
+    RETURN_IF_ERROR(inner_.RenderSolid(axes, vote, some, ordered, x_begin, x_end, draws,
+                                       stage_ms, winding, cancel));
     return fail ? Unavailable("injected: context lost mid-job") : Status::Ok();
   }
   Status RenderSurface(BitVolume* surface, const gpu::CancelToken& cancel) override {

@@ -3,6 +3,7 @@
 
 #include <initializer_list>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -180,11 +181,27 @@ TEST(CliOptionsTest, DefaultsWithoutFlags) {
   EXPECT_FALSE(p.options->job.cubic) << "nrrd needs no cube";
   EXPECT_EQ(p.options->job.engine.method, gpu::Method::kGrouped);
   EXPECT_EQ(p.options->job.engine.mode, gpu::Mode::kSolid);
+  EXPECT_EQ(p.options->job.engine.vote, gpu::Vote::kLeakAware);
   EXPECT_TRUE(p.options->job.engine.batching);
   EXPECT_EQ(p.options->backend.kind, gpu::BackendKind::kAuto);
   EXPECT_EQ(p.options->backend.egl_device, "auto");
   EXPECT_FALSE(p.options->quiet || p.options->stats || p.options->skip_existing || p.options->help);
   EXPECT_FALSE(p.options->security.tls);
+}
+
+TEST(CliOptionsTest, EveryVoteParsesAndGoesOnTheWireAsItsProtoValue) {
+  const std::tuple<const char*, gpu::Vote, voxelizer::v1::Vote> votes[] = {
+      {"winding", gpu::Vote::kWinding, voxelizer::v1::VOTE_WINDING},
+      {"leak-aware", gpu::Vote::kLeakAware, voxelizer::v1::VOTE_LEAK_AWARE},
+      {"plain", gpu::Vote::kPlain, voxelizer::v1::VOTE_PLAIN}};
+  for (const auto& [name, vote, wire] : votes) {
+    ParsedCli p = Parse({"a.obj", "-o", "a.nrrd", "-r", "8", "--vote", name});
+    ASSERT_TRUE(p.options) << name << ": " << p.error;
+    EXPECT_EQ(p.options->job.engine.vote, vote) << name;
+    EXPECT_EQ(ToWireOptions(p.options->job, "a.obj").vote(), wire) << name;
+  }
+  EXPECT_EQ(ToWireOptions(JobSettings(), "a.obj").vote(), voxelizer::v1::VOTE_LEAK_AWARE)
+      << "the default vote is leak-aware, proto value 0";
 }
 
 TEST(CliOptionsTest, LocalAndServerActInTheOrderGiven) {
@@ -237,7 +254,7 @@ TEST(CliOptionsTest, NumbersAndDurationsAreStrict) {
       {{"-r", "8", "--deadline", "10S"}, "--deadline: needs a positive duration"},
       {{"-r", "8", "--quantization-bits", "automatic"}, "--quantization-bits: must be auto"},
       {{"-r", "8", "--mode", "hollow"}, "--mode: must be solid, surface or solid+surface"},
-      {{"-r", "8", "--vote", "x"}, "--vote: must be leak-aware or plain"},
+      {{"-r", "8", "--vote", "x"}, "--vote: must be winding, leak-aware or plain"},
       {{"-r", "8", "--grouping", "x"}, "--grouping: must be adaptive or components"},
       {{"-r", "8", "--backend", "vulkan"}, "--backend: must be auto, gl or cpu"},
       {{"-r", "8", "--egl-device", ""}, "--egl-device: must be auto"},

@@ -370,9 +370,11 @@ TEST(CrossingSweepTest, TheBackendForgetsTheJobWhenItEnds) {
             StatusCode::kFailedPrecondition);
   std::array<uint32_t, 3> draws{};
   std::map<std::string, double> stage_ms;
+  WindingCounts winding;
   EXPECT_EQ(voxelizer.backend()
-                .RenderSolid({true, true, true}, true, [](uint32_t, uint32_t, const uint64_t*) {}, false, 0,
-                             16, &draws, &stage_ms, CancelToken())
+                .RenderSolid({true, true, true}, SolidVote::kLeakAware,
+                             [](uint32_t, uint32_t, const uint64_t*) {}, false, 0, 16, &draws,
+                             &stage_ms, &winding, CancelToken())
                 .code(),
             StatusCode::kFailedPrecondition);
 }
