@@ -37,9 +37,9 @@ def main():
                f"backend `{backend}`. Truth: `voxeval-truth` (generalized winding number >= 0.5 at each "
                "voxel center) on exactly the same grid; every voxel compared (no sampling).\n")
     out.append("Command: `bash bench/accuracy.sh` (needs `../shared/tools/voxeval`; writes this file).\n")
-    out.append("Variants: **winding** = the default (adaptive grouping + winding vote: leak-aware, and where a "
-               "column leaks the mesh's generalized winding number decides); **grouped** = adaptive grouping + "
-               "leak-aware vote (the former default); **traditional** = "
+    out.append("Variants: **winding** = adaptive grouping + the winding vote (`--vote winding`: leak-aware, and "
+               "where a column leaks the mesh's generalized winding number decides); **grouped** = adaptive "
+               "grouping + leak-aware vote (the default); **traditional** = "
                "whole mesh as one group + leak-aware vote; **paper-grouped** = connected components + plain "
                "2-of-3 vote (the paper's method); **paper-traditional** = whole mesh + plain vote (the paper's "
                "comparison column).\n")
@@ -87,12 +87,15 @@ def main():
                        all(by[m]["winding"]["differing"] == 0 for m in wt_winding),
                        ", ".join(f"{m} {by[m]['winding']['differing']}" for m in wt_winding)))
         worse = [m for m in with_winding if "grouped" in by[m] and
-                 by[m]["winding"]["iou"] < by[m]["grouped"]["iou"] - 0.001]
-        checks.append(("winding at least as accurate as grouped (IoU within 0.001) on every mesh",
+                 by[m]["winding"]["iou"] < by[m]["grouped"]["iou"]]
+        checks.append(("winding at least as accurate as grouped on every mesh (issue 17)",
                        not worse, "worse on: " + (", ".join(worse) if worse else "none")))
         mw = mean("winding", not_watertight)
-        checks.append(("mean IoU over the non-watertight meshes >= 0.97 (winding)", mw >= 0.97,
+        checks.append(("mean IoU over the non-watertight meshes >= 0.99 (winding, issue 17)", mw >= 0.99,
                        f"{mw:.4f}"))
+        low = [m for m in with_winding if not_watertight(cats.get(m)) and by[m]["winding"]["iou"] < 0.97]
+        checks.append(("no non-watertight mesh below IoU 0.97 (winding, issue 17)", not low,
+                       "below: " + (", ".join(low) if low else "none")))
     out.append("## The bars of the engine issue\n")
     out.append("| bar | holds | figures |")
     out.append("|---|---|---|")

@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
           ->check(CLI::Range(1u, 65535u));
   AddNamed(app, "--method", &options.method, gpu::ParseMethod, "grouped | traditional | x | y | z");
   AddNamed(app, "--mode", &options.mode, gpu::ParseMode, "solid | surface | solid+surface");
-  AddNamed(app, "--vote", &options.vote, gpu::ParseVote, "winding (default) | leak-aware | plain");
+  AddNamed(app, "--vote", &options.vote, gpu::ParseVote, "leak-aware (default) | winding | plain");
   AddNamed(app, "--grouping", &options.grouping, gpu::ParseGrouping, "adaptive | components");
   AddNamed(
       app, "--backend", &backend_options.kind,

@@ -68,7 +68,19 @@ uint64_t EstimateEngineBytes(const Mesh& mesh, const Grid& grid, const VoxelizeO
   // The prepared mesh (welded copy, groups) and the backend's positions in grid units.
   const double prep = double(mesh.positions.size()) * (sizeof(glm::vec3) + sizeof(glm::dvec3)) +
                       double(mesh.triangles.size()) * (sizeof(glm::uvec3) + 2 * sizeof(uint32_t));
-  if (!engine.sweep || options.mode != Mode::kSolid) return JobVolumeBytes(grid) + uint64_t(prep);
+  const bool three_axes = options.method == Method::kGrouped || options.method == Method::kTraditional;
+  const bool winding = options.vote == Vote::kWinding && three_axes && options.mode != Mode::kSurface;
+  // The winding vote (when a column leaks): the evaluator's tree and triangle corners, the
+  // boundary-edge sort, the refiner's cache.
+  const double winding_mesh = winding ? kWindingBytesPerTriangle * double(mesh.triangles.size()) : 0.0;
+  if (!engine.sweep || options.mode != Mode::kSolid) {
+    // The pass-by-pass path refines the voted volume: two more volumes' worth of rows and
+    // its own Y crossings.
+    const double refine = winding ? winding_mesh + 2.0 * double((grid.VoxelCount() + 7) / 8) +
+                                        kBytesPerSortedCrossing * double(EstimateCrossings(mesh, grid)[1])
+                                  : 0.0;
+    return JobVolumeBytes(grid) + uint64_t(prep + refine);
+  }
 
   const glm::dvec3 w = WindowDims(mesh, grid);
   const std::array<uint64_t, 3> c = EstimateCrossings(mesh, grid);
@@ -92,7 +104,14 @@ uint64_t EstimateEngineBytes(const Mesh& mesh, const Grid& grid, const VoxelizeO
     const double run_phase = kBytesPerXToggles * double(c[0]) +
                              kBytesPerColumn * (w.z + w.y) * run_width +
                              (kBytesPerSortedCrossing + kBytesPerUnsortedCrossing) * run;
-    bytes += std::max(x_phase, run_phase);
+    // The winding vote keeps the X crossings for the whole sweep (its runs need no more).
+    const double kept_x = winding ? x_columns + kBytesPerSortedCrossing * double(c[0]) : 0.0;
+    bytes += std::max(x_phase, run_phase + kept_x);
+  }
+  if (winding) {
+    // A run's two bit planes per slab, at most kWindingRunBytes.
+    const double planes = 2.0 * w.x * w.z * std::ceil(w.y / 64.0) * 8.0;
+    bytes += winding_mesh + std::min(planes, double(kWindingRunBytes));
   }
   // Per thread: 3 axes x 3 signals of slab planes, the X state, the output rows; and one
   // slab of the full grid for the caller's sink.

@@ -30,6 +30,9 @@ inline constexpr uint64_t kSweepRunCrossings = uint64_t(4) << 20;
 // The winding vote's two bit planes per slab (voxels to decide, and decided) held for a run of
 // slabs at most: runs are narrowed to fit.
 inline constexpr uint64_t kWindingRunBytes = uint64_t(32) << 20;
+// The winding vote's memory per triangle: the evaluator (bun_zipper's 69k triangles: 8.6 MiB,
+// 130 bytes each) and the boundary-edge sort (3 x 16 bytes), rounded up.
+inline constexpr double kWindingBytesPerTriangle = 200.0;
 
 struct EngineMemory {
   bool sweep = false;  // the worker's backend renders the whole solid (RendersWholeSolid)

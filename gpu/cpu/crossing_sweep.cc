@@ -489,6 +489,19 @@ void ResolveXColumns(const SweepInput& in, const JobTables& tables, bool split_o
     for (auto& part : parts) Release(&part);
 }
 
+// The winding vote's word: the leak-aware vote's bits `leak_aware` outside `uncertain`, the
+// refiner's `decided` inside it, each decided bit that disagrees with the leak-aware vote
+// evaluated (word w of row (x, z)).
+uint64_t WindingWord(const WindingRefiner& refiner, uint32_t x, uint32_t z, uint32_t w,
+                     uint64_t leak_aware, uint64_t decided, uint64_t uncertain) {
+  for (uint64_t differ = (leak_aware ^ decided) & uncertain; differ != 0; differ &= differ - 1) {
+    const uint32_t bit = uint32_t(std::countr_zero(differ));
+    const uint64_t m = uint64_t(1) << bit;
+    decided = refiner.Inside(x, w * 64 + bit, z) ? decided | m : decided & ~m;
+  }
+  return (leak_aware & ~uncertain) | (decided & uncertain);
+}
+
 // Winding: for the slabs of `run`, the voxels in a leaking column of any axis (X: the X leak
 // plane; Y and Z: the run's columns, with the leak test the sweep's resolvers make) into
 // *uncertain, and the winding number's verdict on them into *decided (rows (x - run.x_begin) *
@@ -539,7 +552,8 @@ Status DecideLeakingVoxels(const SweepInput& in, const JobTables& tables, SlabRa
   if (!*any) return Status::Ok();
   RETURN_IF_ERROR(cancel.Check());
   if (!*refiner) {
-    ASSIGN_OR_RETURN(*refiner, WindingRefiner::Create(*in.mesh, *in.positions, d, in.winding_options));
+    ASSIGN_OR_RETURN(*refiner, WindingRefiner::Create(*in.mesh, *in.positions, d, in.grid.offset,
+                                                      in.winding_options));
   }
   decided->assign(uncertain->size(), 0);
   const YColumnCrossings columns = [&](uint32_t x, uint32_t z, std::vector<ColumnCrossing>* out) {
@@ -550,12 +564,10 @@ Status DecideLeakingVoxels(const SweepInput& in, const JobTables& tables, SlabRa
     }
   };
   // Threads take whole cells of slabs, so that no corner plane is evaluated twice.
-  const uint32_t cell = (*refiner)->cell();
-  const uint32_t first_cell = run.x_begin / cell, cells = (run.x_end - 1) / cell + 1 - first_cell;
   const size_t row_stride = size_t(d.z) * rw;
-  ParallelForChunks(cells, in.threads, 1, [&](size_t, size_t cb, size_t ce) {
-    const uint32_t xb = std::max(run.x_begin, uint32_t((first_cell + cb) * cell));
-    const uint32_t xe = std::min(run.x_end, uint32_t((first_cell + ce) * cell));
+  const unsigned parts = std::max(1u, in.threads);
+  ParallelForChunks(parts, parts, 1, [&](size_t part, size_t, size_t) {
+    const auto [xb, xe] = (*refiner)->CellRange(run.x_begin, run.x_end, part, parts);
     if (xb >= xe) return;
     const size_t at = size_t(xb - run.x_begin) * row_stride;
     (*refiner)->Decide(xb, xe, uncertain->data() + at, columns, decided->data() + at);
@@ -600,7 +612,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   uint32_t cell = 1;
   if (winding) {
     // The refinement's two bit planes per slab (uncertain, decided) are held a run at a time.
-    cell = WindingRefiner::CellFor(d, in.winding_options);
+    cell = WindingRefiner::CellFor(*in.positions, in.winding_options);
     const uint64_t slab_bytes = 2 * uint64_t(d.z) * rw_words * sizeof(uint64_t);
     const uint32_t width = uint32_t(std::max<uint64_t>(cell, kWindingRunBytes / slab_bytes / cell * cell));
     std::vector<SlabRange> narrow;
@@ -747,7 +759,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
           o[w] = LeakAwareVoteWord(sw, lw, fw, hw);
           if (decided_row != nullptr) {
             const uint64_t u = lw[0] | lw[1] | lw[2];
-            o[w] = (o[w] & ~u) | (decided_row[w] & u);
+            o[w] = WindingWord(*refiner, x, z, uint32_t(w), o[w], decided_row[w], u);
             slab_winding_voxels += std::popcount(w + 1 == rw ? u & last_mask : u);
           }
         }
@@ -796,8 +808,8 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     y_slabs = run;
     if (winding) {
       // The refinement's cells are aligned to the grid: their corners reach a little beyond.
-      y_slabs.x_begin = run.x_begin / cell * cell;
-      y_slabs.x_end = uint32_t(std::min<uint64_t>(uint64_t((run.x_end - 1) / cell * cell) + cell, d.x - 1) + 1);
+      const auto [first, end] = WindingColumnSlabs(cell, in.grid.offset.x, d.x, run.x_begin, run.x_end);
+      y_slabs = {first, end};
     }
     const Clock::time_point collect_start = Clock::now();
     const uint32_t* triangles = nullptr;
@@ -877,7 +889,8 @@ Status RefineSolidByWinding(const SweepInput& in, const std::array<const BitVolu
   RETURN_IF_ERROR(CollectCrossings(in, tables, 1, /*split_open=*/true, nullptr,
                                    in.mesh->triangles.size(), {0, d.x}, cancel, &parts, &y_axis));
   ASSIGN_OR_RETURN(std::unique_ptr<WindingRefiner> refiner,
-                   WindingRefiner::Create(*in.mesh, *in.positions, d, in.winding_options));
+                   WindingRefiner::Create(*in.mesh, *in.positions, d, in.grid.offset,
+                                          in.winding_options));
   std::vector<uint64_t> decided(uncertain.size(), 0);
   const YColumnCrossings columns = [&](uint32_t x, uint32_t z, std::vector<ColumnCrossing>* out) {
     const uint32_t key = z + d.z * x;
@@ -886,11 +899,10 @@ Status RefineSolidByWinding(const SweepInput& in, const std::array<const BitVolu
       out->push_back({c.k0, (c.group_front & 1) ? -1 : 1});
     }
   };
-  const uint32_t cell = refiner->cell();
-  const uint32_t cells = (d.x - 1) / cell + 1;
   const size_t row_stride = size_t(d.z) * rw;
-  ParallelForChunks(cells, in.threads, 1, [&](size_t, size_t cb, size_t ce) {
-    const uint32_t xb = uint32_t(cb * cell), xe = std::min(d.x, uint32_t(ce * cell));
+  const unsigned threads = std::max(1u, in.threads);
+  ParallelForChunks(threads, threads, 1, [&](size_t part, size_t, size_t) {
+    const auto [xb, xe] = refiner->CellRange(0, d.x, part, threads);
     if (xb < xe)
       refiner->Decide(xb, xe, uncertain.data() + xb * row_stride, columns, decided.data() + xb * row_stride);
   });
@@ -901,7 +913,7 @@ Status RefineSolidByWinding(const SweepInput& in, const std::array<const BitVolu
       const uint64_t* v = &decided[(size_t(x) * d.z + z) * rw];
       uint64_t* o = solid->Row(x, z);
       for (size_t w = 0; w < rw; ++w) {
-        o[w] = (o[w] & ~u[w]) | (v[w] & u[w]);
+        o[w] = WindingWord(*refiner, x, z, uint32_t(w), o[w], v[w], u[w]);
         counts->voxels += std::popcount(u[w]);
       }
     }

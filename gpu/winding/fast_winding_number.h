@@ -87,11 +87,20 @@ class FastWindingNumber {
                                                             const WindingOptions& options);
   double EvaluateUncounted(const glm::dvec3& p) const;
 
+  // The three arrays below share one block: one allocation, and when big a mapping on huge pages
+  // (first touches of 4 KiB pages were most of the build's time; see the .cc).
+  struct BlockDeleter {
+    size_t bytes;  // no initializer: unique_ptr's default constructor needs it trivially
+    void operator()(void* block) const;
+  };
+
   size_t triangles_ = 0;
   size_t dropped_ = 0;
-  std::vector<Node> nodes_;            // depth first; the left child follows its parent
-  std::vector<Expansion> expansions_;  // parallel to nodes_
-  std::vector<glm::dvec3> corners_;    // 3 per kept triangle, in leaf order
+  size_t nodes_count_ = 0;
+  std::unique_ptr<void, BlockDeleter> block_;
+  Node* nodes_ = nullptr;            // depth first; the left child follows its parent
+  Expansion* expansions_ = nullptr;  // parallel to nodes_
+  glm::dvec3* corners_ = nullptr;    // 3 per kept triangle, in leaf order
   alignas(64) mutable std::atomic<uint64_t> evaluations_{0};  // own cache line: many readers
 };
 

@@ -13,11 +13,14 @@ namespace {
 
 uint64_t EdgeKey(uint32_t a, uint32_t b) { return uint64_t(std::min(a, b)) << 32 | std::max(a, b); }
 
-// Lattice of top-cell corners along one axis of n voxels: 0, cell, 2 cell, ... and n - 1.
-std::vector<uint32_t> Lattice(uint32_t n, uint32_t cell) {
+// Top-cell corners along one axis whose voxels are [begin, end) in grid coordinates: the
+// multiples of `cell` from the last at or below begin to the first at or beyond end.
+std::vector<uint32_t> Lattice(uint32_t begin, uint32_t end, uint32_t cell) {
   std::vector<uint32_t> out;
-  for (uint32_t v = 0; v < n; v += cell) out.push_back(v);
-  if (out.back() != n - 1) out.push_back(n - 1);
+  for (uint32_t v = begin / cell * cell;; v += cell) {
+    out.push_back(v);
+    if (v >= end) break;
+  }
   return out;
 }
 
@@ -54,7 +57,27 @@ void ForEachBit(const uint64_t* row, uint32_t begin, uint32_t end, Fn&& fn) {
   }
 }
 
-// A cell: corners c0, c1 (voxel indices, inclusive) and the voxels it owns, [o0, o1).
+// Whether segment [a, b] meets the box [lo, hi] (slab clipping).
+bool SegmentMeetsBox(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& lo,
+                     const glm::dvec3& hi) {
+  double t0 = 0.0, t1 = 1.0;
+  for (int axis = 0; axis < 3; ++axis) {
+    const double d = b[axis] - a[axis];
+    if (std::abs(d) < 1e-12) {
+      if (a[axis] < lo[axis] || a[axis] > hi[axis]) return false;
+      continue;
+    }
+    double u = (lo[axis] - a[axis]) / d, v = (hi[axis] - a[axis]) / d;
+    if (u > v) std::swap(u, v);
+    t0 = std::max(t0, u);
+    t1 = std::min(t1, v);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+// A cell: corners c0, c1 (voxel indices of the whole grid, inclusive) and the voxels it owns,
+// [o0, o1), within the job's grid.
 struct Cell {
   glm::uvec3 c0, c1, o0, o1;
 };
@@ -64,20 +87,22 @@ struct Cell {
 // The state of one Decide call: the block's corner planes and a cache of the other points.
 class WindingRefiner::Block {
  public:
+  // x_begin: the caller's first slab, in grid coordinates.
   Block(const WindingRefiner& refiner, uint32_t x_begin, const uint64_t* uncertain,
         const YColumnCrossings& columns, uint64_t* decided)
       : r_(refiner),
         d_(refiner.dims_),
+        off_(refiner.offset_),
         rw_((size_t(d_.y) + 63) / 64),
         x_begin_(x_begin),
         uncertain_(uncertain),
         columns_(columns),
         decided_(decided),
-        ys_(Lattice(d_.y, refiner.cell_)),
-        zs_(Lattice(d_.z, refiner.cell_)) {}
+        ys_(Lattice(off_.y, off_.y + d_.y, refiner.cell_)),
+        zs_(Lattice(off_.z, off_.z + d_.z, refiner.cell_)) {}
 
   // The cell layer with corners at slabs xb and x1, its slabs [ob, oe) (a part of it at the
-  // ends of the caller's range).
+  // ends of the caller's range), grid coordinates.
   void Run(uint32_t xb, uint32_t ob, uint32_t oe, uint32_t x1) {
     if (plane_x_[1] == xb) {
       std::swap(planes_[0], planes_[1]);
@@ -87,23 +112,24 @@ class WindingRefiner::Block {
     }
     ResetPlane(1, x1);
     cache_.clear();
-    for (size_t iz = 0; iz + 1 < std::max<size_t>(2, zs_.size()); ++iz)
-      for (size_t iy = 0; iy + 1 < std::max<size_t>(2, ys_.size()); ++iy) {
+    for (size_t iz = 0; iz + 1 < zs_.size(); ++iz)
+      for (size_t iy = 0; iy + 1 < ys_.size(); ++iy) {
         Cell cell;
         cell.c0 = {xb, ys_[iy], zs_[iz]};
-        cell.c1 = {x1, ys_[std::min(iy + 1, ys_.size() - 1)], zs_[std::min(iz + 1, zs_.size() - 1)]};
-        cell.o0 = {ob, cell.c0.y, cell.c0.z};
-        cell.o1 = {oe, iy + 2 >= ys_.size() ? d_.y : cell.c1.y, iz + 2 >= zs_.size() ? d_.z : cell.c1.z};
+        cell.c1 = {x1, ys_[iy + 1], zs_[iz + 1]};
+        cell.o0 = {ob, std::max(cell.c0.y, off_.y), std::max(cell.c0.z, off_.z)};
+        cell.o1 = {oe, std::min(cell.c1.y, off_.y + d_.y), std::min(cell.c1.z, off_.z + d_.z)};
         Process(cell);
       }
   }
 
  private:
+  // Rows and their bits are the job's: grid x, z and y less the offset.
   const uint64_t* Row(const uint64_t* rows, uint32_t x, uint32_t z) const {
-    return rows + (size_t(x - x_begin_) * d_.z + z) * rw_;
+    return rows + (size_t(x - x_begin_) * d_.z + (z - off_.z)) * rw_;
   }
   uint64_t* DecidedRow(uint32_t x, uint32_t z) const {
-    return decided_ + (size_t(x - x_begin_) * d_.z + z) * rw_;
+    return decided_ + (size_t(x - x_begin_) * d_.z + (z - off_.z)) * rw_;
   }
 
   void ResetPlane(int i, uint32_t x) {
@@ -111,16 +137,17 @@ class WindingRefiner::Block {
     planes_[i].assign(ys_.size() * zs_.size(), std::numeric_limits<double>::quiet_NaN());
   }
 
-  double Evaluate(glm::uvec3 p) const { return r_.field_->Evaluate(glm::dvec3(p) + 0.5); }
+  double Evaluate(glm::uvec3 p) const {
+    return r_.field_->Evaluate(glm::dvec3(p) - glm::dvec3(off_) + 0.5);
+  }
 
   // w at voxel center p: a top corner from its plane, any other point from the cache.
   double W(glm::uvec3 p) {
     const uint32_t cell = r_.cell_;
-    const bool on_y = p.y % cell == 0 || p.y == d_.y - 1, on_z = p.z % cell == 0 || p.z == d_.z - 1;
+    const bool on_lattice = p.y % cell == 0 && p.z % cell == 0;
     for (int i = 0; i < 2; ++i)
-      if (on_y && on_z && p.x == plane_x_[i]) {
-        const size_t iy = p.y % cell == 0 ? p.y / cell : ys_.size() - 1;
-        const size_t iz = p.z % cell == 0 ? p.z / cell : zs_.size() - 1;
+      if (on_lattice && p.x == plane_x_[i]) {
+        const size_t iy = (p.y - ys_[0]) / cell, iz = (p.z - zs_[0]) / cell;
         double& w = planes_[i][iz * ys_.size() + iy];
         if (std::isnan(w)) w = Evaluate(p);
         return w;
@@ -131,13 +158,17 @@ class WindingRefiner::Block {
     return it->second;
   }
 
-  // The crossings of column (x, z) in (y0, y1], sorted.
+  // The crossings of column (x, z) in (y0, y1], sorted, in grid coordinates (none outside the
+  // job's grid: the mesh does not reach there).
   const std::vector<ColumnCrossing>& Crossings(uint32_t x, uint32_t z, uint32_t y0, uint32_t y1) {
-    scratch_.clear();
-    columns_(x, z, &scratch_);
     crossings_.clear();
-    for (const ColumnCrossing& c : scratch_)
+    if (x < off_.x || x >= off_.x + d_.x || z < off_.z || z >= off_.z + d_.z) return crossings_;
+    scratch_.clear();
+    columns_(x - off_.x, z - off_.z, &scratch_);
+    for (ColumnCrossing c : scratch_) {
+      c.k += off_.y;
       if (c.k > y0 && c.k <= y1) crossings_.push_back(c);
+    }
     std::sort(crossings_.begin(), crossings_.end(),
               [](const ColumnCrossing& a, const ColumnCrossing& b) { return a.k < b.k; });
     return crossings_;
@@ -152,15 +183,16 @@ class WindingRefiner::Block {
   bool AnyUncertain(const Cell& c) const {
     for (uint32_t x = c.o0.x; x < c.o1.x; ++x)
       for (uint32_t z = c.o0.z; z < c.o1.z; ++z)
-        if (AnyBitIn(Row(uncertain_, x, z), c.o0.y, c.o1.y)) return true;
+        if (AnyBitIn(Row(uncertain_, x, z), c.o0.y - off_.y, c.o1.y - off_.y)) return true;
     return false;
   }
 
   void EvaluateAll(const Cell& c) {
     for (uint32_t x = c.o0.x; x < c.o1.x; ++x)
       for (uint32_t z = c.o0.z; z < c.o1.z; ++z)
-        ForEachBit(Row(uncertain_, x, z), c.o0.y, c.o1.y,
-                   [&](uint32_t y) { SetBit(DecidedRow(x, z), y, W({x, y, z}) >= 0.5); });
+        ForEachBit(Row(uncertain_, x, z), c.o0.y - off_.y, c.o1.y - off_.y, [&](uint32_t y) {
+          SetBit(DecidedRow(x, z), y, W({x, y + off_.y, z}) >= 0.5);
+        });
   }
 
   void Split(const Cell& c) {
@@ -203,15 +235,31 @@ class WindingRefiner::Block {
       EvaluateAll(c);
       return;
     }
-    double dc[8];
-    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (int i = 0; i < 8; ++i) {
-      const glm::uvec3 p{i & 1 ? c.c1.x : c.c0.x, i & 2 ? c.c1.y : c.c0.y, i & 4 ? c.c1.z : c.c0.z};
-      dc[i] = W(p) - ((i & 2) && p.y > c.c0.y ? SignedCrossings(p.x, p.z, c.c0.y, p.y) : 0);
-      lo = std::min(lo, dc[i]);
-      hi = std::max(hi, dc[i]);
+    // D from the bottom face (J counts crossings above it) and from the top face (crossings
+    // below it, subtracted): the surface cutting one of the two faces makes that one jump, so
+    // the smoother is taken.
+    double bottom[8], top[8];
+    int totals[4];
+    for (int col = 0; col < 4; ++col) {
+      const uint32_t x = col & 1 ? c.c1.x : c.c0.x, z = col & 2 ? c.c1.z : c.c0.z;
+      totals[col] = c.c1.y > c.c0.y ? SignedCrossings(x, z, c.c0.y, c.c1.y) : 0;
     }
-    if (hi - lo > r_.options_.smooth_spread || r_.NearBoundary(c.c0, c.c1)) {
+    double spread[2];
+    for (int ref = 0; ref < 2; ++ref) {
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      double* d = ref == 0 ? bottom : top;
+      for (int i = 0; i < 8; ++i) {
+        const glm::uvec3 p{i & 1 ? c.c1.x : c.c0.x, i & 2 ? c.c1.y : c.c0.y, i & 4 ? c.c1.z : c.c0.z};
+        const int total = totals[(i & 1) | ((i & 4) >> 1)];
+        d[i] = W(p) + (ref == 0 ? ((i & 2) ? -total : 0) : ((i & 2) ? 0 : total));
+        lo = std::min(lo, d[i]);
+        hi = std::max(hi, d[i]);
+      }
+      spread[ref] = hi - lo;
+    }
+    const bool from_top = spread[1] < spread[0];
+    const double* dc = from_top ? top : bottom;
+    if (spread[from_top ? 1 : 0] > r_.options_.smooth_spread || r_.NearBoundary(c.c0, c.c1)) {
       if (splittable) {
         Split(c);
       } else {
@@ -220,12 +268,16 @@ class WindingRefiner::Block {
       return;
     }
     const glm::dvec3 span(std::max(1u, size.x), std::max(1u, size.y), std::max(1u, size.z));
-    const double margin = r_.options_.margin;
+    // Small cells interpolate well: their voxels near 1/2 are evaluated instead of split
+    // into cells whose every voxel would be.
+    const uint32_t extent = std::max({size.x, size.y, size.z});
+    const bool split_near_half = extent > 2;
+    const double margin = r_.options_.margin * (extent > 2 ? 1.0 : 0.25);
     for (uint32_t x = c.o0.x; x < c.o1.x; ++x) {
       const double tx = (double(x) - c.c0.x) / span.x;
       for (uint32_t z = c.o0.z; z < c.o1.z; ++z) {
         const uint64_t* row = Row(uncertain_, x, z);
-        if (!AnyBitIn(row, c.o0.y, c.o1.y)) continue;
+        if (!AnyBitIn(row, c.o0.y - off_.y, c.o1.y - off_.y)) continue;
         const double tz = (double(z) - c.c0.z) / span.z;
         // D along the row: linear in y between its bilinear values on the cell's two y faces.
         auto face = [&](int y_bit) {
@@ -236,23 +288,27 @@ class WindingRefiner::Block {
         const double d0 = face(0), d1 = face(2);
         const std::vector<ColumnCrossing>& crossings = Crossings(x, z, c.c0.y, c.c1.y);
         size_t next = 0;
+        // From the top face: w = D - (crossings in (y, y1]) = D + J(y) - J(y1).
         int j = 0;
+        if (from_top)
+          for (const ColumnCrossing& crossing : crossings) j -= crossing.sign;
         bool refine = false;
         uint64_t* out = DecidedRow(x, z);
-        ForEachBit(row, c.o0.y, c.o1.y, [&](uint32_t y) {
+        ForEachBit(row, c.o0.y - off_.y, c.o1.y - off_.y, [&](uint32_t job_y) {
           if (refine) return;
+          const uint32_t y = job_y + off_.y;
           for (; next < crossings.size() && crossings[next].k <= y; ++next) j += crossings[next].sign;
           const double ty = (double(y) - c.c0.y) / span.y;
           const double w = j + d0 * (1 - ty) + d1 * ty;
           if (std::abs(w - 0.5) < margin) {
-            if (splittable) {
+            if (split_near_half) {
               refine = true;
               return;
             }
-            SetBit(out, y, W({x, y, z}) >= 0.5);
+            SetBit(out, job_y, W({x, y, z}) >= 0.5);
             return;
           }
-          SetBit(out, y, w >= 0.5);
+          SetBit(out, job_y, w >= 0.5);
         });
         if (refine) {
           Split(c);
@@ -263,7 +319,7 @@ class WindingRefiner::Block {
   }
 
   const WindingRefiner& r_;
-  const glm::uvec3 d_;
+  const glm::uvec3 d_, off_;
   const size_t rw_;
   const uint32_t x_begin_;
   const uint64_t* const uncertain_;
@@ -278,22 +334,30 @@ class WindingRefiner::Block {
 
 WindingRefiner::~WindingRefiner() = default;
 
-uint32_t WindingRefiner::CellFor(glm::uvec3 dims, const WindingRefineOptions& options) {
+uint32_t WindingRefiner::CellFor(const std::vector<glm::dvec3>& positions,
+                                 const WindingRefineOptions& options) {
   if (options.cell != 0) return std::bit_ceil(std::max(2u, options.cell));
-  const uint32_t longest = std::max({dims.x, dims.y, dims.z});
-  return std::clamp(std::bit_ceil(std::max(1u, longest / 32)), 2u, 64u);
+  if (positions.empty()) return 2;
+  glm::dvec3 lo = positions[0], hi = positions[0];
+  for (const glm::dvec3& p : positions) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  const double longest = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+  return std::clamp(std::bit_ceil(uint32_t(std::clamp(longest / 32.0, 1.0, 1e6))), 2u, 64u);
 }
 
 StatusOr<std::unique_ptr<WindingRefiner>> WindingRefiner::Create(
     const PreparedMesh& mesh, const std::vector<glm::dvec3>& positions, glm::uvec3 dims,
-    const WindingRefineOptions& options) {
+    glm::uvec3 offset, const WindingRefineOptions& options) {
   std::unique_ptr<WindingRefiner> r(new WindingRefiner());
   ASSIGN_OR_RETURN(r->field_, FastWindingNumber::Create(std::span<const glm::dvec3>(positions),
                                                         std::span<const glm::uvec3>(mesh.triangles),
                                                         options.field));
   r->dims_ = glm::max(dims, glm::uvec3(1));
+  r->offset_ = offset;
   r->options_ = options;
-  r->cell_ = CellFor(dims, r->options_);
+  r->cell_ = CellFor(positions, r->options_);
 
   // Boundary edges: where the uses of an edge in its two directions do not cancel.
   std::vector<std::pair<uint64_t, int>> uses;
@@ -312,7 +376,7 @@ StatusOr<std::unique_ptr<WindingRefiner>> WindingRefiner::Create(
     if (sum != 0) {
       const glm::dvec3 a = positions[uint32_t(uses[i].first >> 32)];
       const glm::dvec3 b = positions[uint32_t(uses[i].first)];
-      r->segments_.push_back({glm::min(a, b), glm::max(a, b)});
+      r->segments_.push_back({a, b, glm::min(a, b), glm::max(a, b)});
     }
     i = j;
   }
@@ -361,12 +425,14 @@ uint64_t WindingRefiner::memory_bytes() const {
 
 bool WindingRefiner::NearBoundary(const glm::uvec3& lo, const glm::uvec3& hi) const {
   if (segments_.empty()) return false;
-  // The cell's centers, a voxel beyond them on every side.
-  const glm::dvec3 box_lo = glm::dvec3(lo) - 0.5, box_hi = glm::dvec3(hi) + 1.5;
+  // D need only be smooth between the corners' centers; a quarter voxel more for rounding.
+  // Segments are in the job's grid units, the corners in the whole grid's.
+  const glm::dvec3 box_lo = glm::dvec3(lo) - glm::dvec3(offset_) + 0.25;
+  const glm::dvec3 box_hi = glm::dvec3(hi) - glm::dvec3(offset_) + 0.75;
   glm::uvec3 b0, b1;
   for (int a = 0; a < 3; ++a) {
-    b0[a] = std::min(buckets_[a] - 1, lo[a] / cell_);
-    b1[a] = std::min(buckets_[a] - 1, hi[a] / cell_);
+    b0[a] = uint32_t(std::clamp(std::floor(box_lo[a] / cell_), 0.0, double(buckets_[a] - 1)));
+    b1[a] = uint32_t(std::clamp(std::floor(box_hi[a] / cell_), 0.0, double(buckets_[a] - 1)));
   }
   for (uint32_t bz = b0.z; bz <= b1.z; ++bz)
     for (uint32_t by = b0.y; by <= b1.y; ++by)
@@ -375,28 +441,44 @@ bool WindingRefiner::NearBoundary(const glm::uvec3& lo, const glm::uvec3& hi) co
         for (uint32_t i = bucket_offsets_[b]; i < bucket_offsets_[b + 1]; ++i) {
           const Segment& s = segments_[bucket_segments_[i]];
           if (s.lo.x <= box_hi.x && s.hi.x >= box_lo.x && s.lo.y <= box_hi.y && s.hi.y >= box_lo.y &&
-              s.lo.z <= box_hi.z && s.hi.z >= box_lo.z)
+              s.lo.z <= box_hi.z && s.hi.z >= box_lo.z && SegmentMeetsBox(s.a, s.b, box_lo, box_hi))
             return true;
         }
       }
   return false;
 }
 
-std::pair<uint32_t, uint32_t> WindingRefiner::ColumnSlabs(uint32_t x_begin, uint32_t x_end) const {
+std::pair<uint32_t, uint32_t> WindingColumnSlabs(uint32_t cell, uint32_t offset, uint32_t nx,
+                                                 uint32_t x_begin, uint32_t x_end) {
   if (x_begin >= x_end) return {x_begin, x_begin};
-  const uint32_t first = x_begin / cell_ * cell_;
-  const uint64_t last = std::min<uint64_t>(uint64_t((x_end - 1) / cell_ * cell_) + cell_, dims_.x - 1);
-  return {first, uint32_t(last + 1)};
+  // Grid coordinates of the cells' corner slabs, back to the job's, within it.
+  const uint64_t first = uint64_t(x_begin + offset) / cell * cell;
+  const uint64_t last = uint64_t(x_end - 1 + offset) / cell * cell + cell;
+  const uint64_t begin = std::max<uint64_t>(first, offset) - offset;
+  const uint64_t end = std::min<uint64_t>(last + 1, uint64_t(offset) + nx) - offset;
+  return {uint32_t(begin), uint32_t(end)};
+}
+
+std::pair<uint32_t, uint32_t> WindingRefiner::CellRange(uint32_t x_begin, uint32_t x_end,
+                                                        size_t part, size_t parts) const {
+  if (x_begin >= x_end) return {x_begin, x_begin};
+  const uint64_t first = (uint64_t(x_begin) + offset_.x) / cell_;
+  const uint64_t cells = (uint64_t(x_end) - 1 + offset_.x) / cell_ + 1 - first;
+  const uint64_t per = (cells + parts - 1) / parts;
+  auto job_x = [&](uint64_t c) {
+    const uint64_t g = std::min((first + c) * cell_, uint64_t(x_end) + offset_.x);
+    return uint32_t(std::max(g, uint64_t(x_begin) + offset_.x) - offset_.x);
+  };
+  return {job_x(std::min(cells, part * per)), job_x(std::min(cells, (part + 1) * per))};
 }
 
 void WindingRefiner::Decide(uint32_t x_begin, uint32_t x_end, const uint64_t* uncertain,
                             const YColumnCrossings& columns, uint64_t* decided) const {
-  Block block(*this, x_begin, uncertain, columns, decided);
-  // Cells aligned to the grid, corners on their first slab and the next cell's (or the last).
-  for (uint32_t xb = x_begin / cell_ * cell_; xb < x_end; xb += cell_) {
-    const uint32_t x1 = uint32_t(std::min<uint64_t>(uint64_t(xb) + cell_, dims_.x - 1));
-    block.Run(xb, std::max(xb, x_begin), std::min(xb + cell_, x_end), x1);
-  }
+  const uint32_t gb = x_begin + offset_.x, ge = x_end + offset_.x;
+  Block block(*this, gb, uncertain, columns, decided);
+  // Cells aligned to the whole grid, corners on their first slab and the next cell's.
+  for (uint32_t xb = gb / cell_ * cell_; xb < ge; xb += cell_)
+    block.Run(xb, std::max(xb, gb), std::min(xb + cell_, ge), xb + cell_);
 }
 
 }  // namespace voxel::gpu

@@ -51,26 +51,34 @@ using YColumnCrossings = std::function<void(uint32_t x, uint32_t z, std::vector<
 struct WindingRefineOptions {
   WindingOptions field;         // the fast evaluator's accuracy
   double smooth_spread = 0.25;  // corner D range above which a cell is split
-  double margin = 0.1;          // interpolated w this close to 1/2 is refined
+  double margin = 0.05;           // interpolated w this close to 1/2 is refined
   uint32_t cell = 0;            // top cell edge in voxels (a power of two); 0: from the grid
 };
 
+// ColumnSlabs of a refiner with this cell edge, grid offset along x and nx.
+std::pair<uint32_t, uint32_t> WindingColumnSlabs(uint32_t cell, uint32_t offset, uint32_t nx,
+                                                 uint32_t x_begin, uint32_t x_end);
+
 class WindingRefiner {
  public:
-  // `positions` in grid units (voxel (x, y, z) spans [x, x + 1] x ...), indexed by
-  // mesh.triangles, with the orientation the crossings' signs use; `dims` the job's grid.
-  // INVALID_ARGUMENT from the evaluator (bad options, non-finite positions).
+  // `positions` in the job's grid units (voxel (x, y, z) spans [x, x + 1] x ...), indexed by
+  // mesh.triangles, with the orientation the crossings' signs use; `dims` the job's grid and
+  // `offset` where it lies in the whole grid (Grid::offset: a job cropped to the mesh's window).
+  // Cells are aligned to the whole grid and sized by the mesh, so that a cropped job decides
+  // the voxels the whole grid's job does. INVALID_ARGUMENT from the evaluator (bad options,
+  // non-finite positions).
   static StatusOr<std::unique_ptr<WindingRefiner>> Create(const PreparedMesh& mesh,
                                                           const std::vector<glm::dvec3>& positions,
-                                                          glm::uvec3 dims,
+                                                          glm::uvec3 dims, glm::uvec3 offset,
                                                           const WindingRefineOptions& options = {});
   ~WindingRefiner();
   WindingRefiner(const WindingRefiner&) = delete;
   WindingRefiner& operator=(const WindingRefiner&) = delete;
 
   uint32_t cell() const { return cell_; }
-  // The top cell edge Create picks for `dims`.
-  static uint32_t CellFor(glm::uvec3 dims, const WindingRefineOptions& options);
+  // The top cell edge Create picks: the mesh's longest side (grid units) / 32, a power of two
+  // in [2, 64].
+  static uint32_t CellFor(const std::vector<glm::dvec3>& positions, const WindingRefineOptions& options);
 
   // Decides the voxels of slabs [x_begin, x_end) whose bit is set in `uncertain`: the same bit
   // of `decided` becomes w >= 1/2 (bits not uncertain are left as they are). Both hold rows
@@ -81,7 +89,20 @@ class WindingRefiner {
   void Decide(uint32_t x_begin, uint32_t x_end, const uint64_t* uncertain,
               const YColumnCrossings& columns, uint64_t* decided) const;
   // The slabs [first, second) whose Y columns Decide(x_begin, x_end, ...) reads.
-  std::pair<uint32_t, uint32_t> ColumnSlabs(uint32_t x_begin, uint32_t x_end) const;
+  std::pair<uint32_t, uint32_t> ColumnSlabs(uint32_t x_begin, uint32_t x_end) const {
+    return WindingColumnSlabs(cell_, offset_.x, dims_.x, x_begin, x_end);
+  }
+  // Splits the job's slabs [x_begin, x_end) into `parts` ranges of whole cells (as even as
+  // cells allow; some may be empty), for Decide calls on several threads.
+  std::pair<uint32_t, uint32_t> CellRange(uint32_t x_begin, uint32_t x_end, size_t part,
+                                          size_t parts) const;
+
+  // Voxel (x, y, z) by one evaluation: w >= 1/2 at its center. Callers check with it the
+  // decided voxels where another vote disagrees, so that no voxel is decided by
+  // interpolation against that vote's answer (the leak-aware vote is exact where it is sure).
+  bool Inside(uint32_t x, uint32_t y, uint32_t z) const {
+    return field_->Evaluate(glm::dvec3(x, y, z) + 0.5) >= 0.5;
+  }
 
   uint64_t evaluations() const { return field_->evaluations(); }
   uint64_t memory_bytes() const;
@@ -91,15 +112,17 @@ class WindingRefiner {
   WindingRefiner() = default;
 
   // Boundary edges (oriented edge uses that do not cancel), bucketed by cell, for the test
-  // "a boundary edge comes within a voxel of this box".
+  // "a boundary edge passes through the box of these corners' centers (a quarter voxel more)".
   bool NearBoundary(const glm::uvec3& lo, const glm::uvec3& hi) const;
 
   std::unique_ptr<FastWindingNumber> field_;
   glm::uvec3 dims_{0};
+  glm::uvec3 offset_{0};
   uint32_t cell_ = 8;
   WindingRefineOptions options_;
   struct Segment {
-    glm::dvec3 lo, hi;  // the edge's box, grid units
+    glm::dvec3 a, b;    // the edge's ends, grid units
+    glm::dvec3 lo, hi;  // and its box
   };
   std::vector<Segment> segments_;
   glm::uvec3 buckets_{0};               // per axis: ceil(dims / cell)

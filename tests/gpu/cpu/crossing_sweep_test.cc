@@ -37,6 +37,7 @@ std::vector<Variant> Variants() {
   };
   add("grouped leak-aware", [](VoxelizeOptions&) {});
   add("grouped plain", [](VoxelizeOptions& o) { o.vote = Vote::kPlain; });
+  add("grouped winding", [](VoxelizeOptions& o) { o.vote = Vote::kWinding; });
   add("components", [](VoxelizeOptions& o) { o.grouping = Grouping::kComponents; });
   add("no batching", [](VoxelizeOptions& o) { o.batching = false; });
   add("traditional", [](VoxelizeOptions& o) { o.method = Method::kTraditional; });
@@ -183,7 +184,15 @@ TEST(CrossingSweepTest, CroppedToTheMeshEqualsTheWholeGridInsideTheMeshBox) {
               if (in_box) inside_differs += cropped.Get(x, y, z) != reference.Get(x, y, z);
               else outside_solid += cropped.Get(x, y, z) && !reference.Get(x, y, z);
             }
-        EXPECT_EQ(inside_differs, 0u) << file << (cubic ? " cubic, " : " padded, ") << v.name;
+        if (v.options.vote == Vote::kWinding) {
+          // The cropped job's grid units are the whole grid's less the offset, rounded: its
+          // winding numbers differ in the last bits, which can tip a voxel whose w is within
+          // rounding of 1/2 (one voxel of test_nm's ~200k seen).
+          const uint64_t box_voxels = uint64_t(box.hi.x - box.lo.x) * (box.hi.y - box.lo.y) * (box.hi.z - box.lo.z);
+          EXPECT_LE(inside_differs, box_voxels / 10000) << file << (cubic ? " cubic, " : " padded, ") << v.name;
+        } else {
+          EXPECT_EQ(inside_differs, 0u) << file << (cubic ? " cubic, " : " padded, ") << v.name;
+        }
         EXPECT_EQ(outside_solid, 0u) << "cropping only ever empties voxels: " << file << ", " << v.name;
         if (v.options.method == Method::kGrouped && v.options.vote == Vote::kLeakAware) {
           EXPECT_EQ(cropped, reference) << file << ", " << v.name;
