@@ -502,6 +502,29 @@ uint64_t WindingWord(const WindingRefiner& refiner, uint32_t x, uint32_t z, uint
   return (leak_aware & ~uncertain) | (decided & uncertain);
 }
 
+// refiner.Decide over `slabs` on the input's threads, each taking whole cells (no corner plane
+// evaluated twice); `y_axis` holds the Y columns of slabs from `y_base` on, keyed as
+// CollectCrossings keys them; the rows of `uncertain` and `decided` start at slabs.x_begin.
+void DecideSlabs(const SweepInput& in, const WindingRefiner& refiner, const AxisCrossings& y_axis,
+                 uint32_t y_base, SlabRange slabs, const uint64_t* uncertain, uint64_t* decided) {
+  const glm::uvec3 d = in.grid.dims;
+  const YColumnCrossings columns = [&](uint32_t x, uint32_t z, std::vector<ColumnCrossing>* out) {
+    const uint32_t key = z + d.z * (x - y_base);
+    for (uint32_t i = y_axis.offsets[key]; i < y_axis.offsets[key + 1]; ++i) {
+      const Crossing& c = y_axis.crossings[i];
+      out->push_back({c.k0, (c.group_front & 1) ? -1 : 1});
+    }
+  };
+  const size_t row_stride = size_t(d.z) * ((size_t(d.y) + 63) / 64);
+  const unsigned threads = std::max(1u, in.threads);
+  ParallelForChunks(threads, threads, 1, [&](size_t part, size_t, size_t) {
+    const auto [xb, xe] = refiner.CellRange(slabs.x_begin, slabs.x_end, part, threads);
+    if (xb >= xe) return;
+    const size_t at = size_t(xb - slabs.x_begin) * row_stride;
+    refiner.Decide(xb, xe, uncertain + at, columns, decided + at);
+  });
+}
+
 // Winding: for the slabs of `run`, the voxels in a leaking column of any axis (X: the X leak
 // plane; Y and Z: the run's columns, with the leak test the sweep's resolvers make) into
 // *uncertain, and the winding number's verdict on them into *decided (rows (x - run.x_begin) *
@@ -556,22 +579,7 @@ Status DecideLeakingVoxels(const SweepInput& in, const JobTables& tables, SlabRa
                                                       in.winding_options));
   }
   decided->assign(uncertain->size(), 0);
-  const YColumnCrossings columns = [&](uint32_t x, uint32_t z, std::vector<ColumnCrossing>* out) {
-    const uint32_t key = z + d.z * (x - y_slabs.x_begin);
-    for (uint32_t i = y_axis.offsets[key]; i < y_axis.offsets[key + 1]; ++i) {
-      const Crossing& c = y_axis.crossings[i];
-      out->push_back({c.k0, (c.group_front & 1) ? -1 : 1});
-    }
-  };
-  // Threads take whole cells of slabs, so that no corner plane is evaluated twice.
-  const size_t row_stride = size_t(d.z) * rw;
-  const unsigned parts = std::max(1u, in.threads);
-  ParallelForChunks(parts, parts, 1, [&](size_t part, size_t, size_t) {
-    const auto [xb, xe] = (*refiner)->CellRange(run.x_begin, run.x_end, part, parts);
-    if (xb >= xe) return;
-    const size_t at = size_t(xb - run.x_begin) * row_stride;
-    (*refiner)->Decide(xb, xe, uncertain->data() + at, columns, decided->data() + at);
-  });
+  DecideSlabs(in, **refiner, y_axis, y_slabs.x_begin, run, uncertain->data(), decided->data());
   return cancel.Check();
 }
 
@@ -892,20 +900,7 @@ Status RefineSolidByWinding(const SweepInput& in, const std::array<const BitVolu
                    WindingRefiner::Create(*in.mesh, *in.positions, d, in.grid.offset,
                                           in.winding_options));
   std::vector<uint64_t> decided(uncertain.size(), 0);
-  const YColumnCrossings columns = [&](uint32_t x, uint32_t z, std::vector<ColumnCrossing>* out) {
-    const uint32_t key = z + d.z * x;
-    for (uint32_t i = y_axis.offsets[key]; i < y_axis.offsets[key + 1]; ++i) {
-      const Crossing& c = y_axis.crossings[i];
-      out->push_back({c.k0, (c.group_front & 1) ? -1 : 1});
-    }
-  };
-  const size_t row_stride = size_t(d.z) * rw;
-  const unsigned threads = std::max(1u, in.threads);
-  ParallelForChunks(threads, threads, 1, [&](size_t part, size_t, size_t) {
-    const auto [xb, xe] = refiner->CellRange(0, d.x, part, threads);
-    if (xb < xe)
-      refiner->Decide(xb, xe, uncertain.data() + xb * row_stride, columns, decided.data() + xb * row_stride);
-  });
+  DecideSlabs(in, *refiner, y_axis, 0, {0, d.x}, uncertain.data(), decided.data());
   RETURN_IF_ERROR(cancel.Check());
   for (uint32_t x = 0; x < d.x; ++x)
     for (uint32_t z = 0; z < d.z; ++z) {

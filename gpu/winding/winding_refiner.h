@@ -55,7 +55,8 @@ struct WindingRefineOptions {
   uint32_t cell = 0;            // top cell edge in voxels (a power of two); 0: from the grid
 };
 
-// ColumnSlabs of a refiner with this cell edge, grid offset along x and nx.
+// The slabs [first, second) whose Y columns Decide(x_begin, x_end, ...) reads, for a refiner
+// with this cell edge, grid offset along x and nx (callers collect them before it exists).
 std::pair<uint32_t, uint32_t> WindingColumnSlabs(uint32_t cell, uint32_t offset, uint32_t nx,
                                                  uint32_t x_begin, uint32_t x_end);
 
@@ -83,15 +84,12 @@ class WindingRefiner {
   // Decides the voxels of slabs [x_begin, x_end) whose bit is set in `uncertain`: the same bit
   // of `decided` becomes w >= 1/2 (bits not uncertain are left as they are). Both hold rows
   // (x - x_begin) * nz + z of ceil(ny / 64) words, bits y. `columns` must give the Y columns of
-  // slabs ColumnSlabs(x_begin, x_end) (the range's cells reach a little beyond it). Const and
-  // thread-safe: callers may run disjoint ranges on several threads, and the voxels decided do
-  // not depend on how the grid's slabs are split into calls (cells are aligned to the grid).
+  // slabs WindingColumnSlabs(cell(), offset.x, nx, x_begin, x_end) (the range's cells reach a
+  // little beyond it). Const and thread-safe: callers may run disjoint ranges on several
+  // threads, and the voxels decided do not depend on how the grid's slabs are split into calls
+  // (cells are aligned to the grid).
   void Decide(uint32_t x_begin, uint32_t x_end, const uint64_t* uncertain,
               const YColumnCrossings& columns, uint64_t* decided) const;
-  // The slabs [first, second) whose Y columns Decide(x_begin, x_end, ...) reads.
-  std::pair<uint32_t, uint32_t> ColumnSlabs(uint32_t x_begin, uint32_t x_end) const {
-    return WindingColumnSlabs(cell_, offset_.x, dims_.x, x_begin, x_end);
-  }
   // Splits the job's slabs [x_begin, x_end) into `parts` ranges of whole cells (as even as
   // cells allow; some may be empty), for Decide calls on several threads.
   std::pair<uint32_t, uint32_t> CellRange(uint32_t x_begin, uint32_t x_end, size_t part,
