@@ -64,6 +64,7 @@ target_link_libraries(OpenVDB::openvdb INTERFACE ${OPENVDB_LIBRARY} TBB::tbb ${I
 # zipcmp/zipmerge programs, which live in another package.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+pkg_check_modules(ISAL REQUIRED IMPORTED_TARGET libisal)  # the wire checksum (common/rle.cc)
 
 include_directories(${CMAKE_SOURCE_DIR})
 

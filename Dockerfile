@@ -30,11 +30,11 @@ RUN rm -rf build && CCACHE_DISABLE=1 CMAKE_ARGS=-DVOXEL_BUILD_TESTS=OFF \
 
 FROM debian:bookworm-slim
 # Runtime libraries only: gRPC, protobuf, OpenSSL (the key-pair check), Draco, Assimp, libpng,
-# OpenVDB and libzip (.vdb, .npz), spdlog; GLVND's EGL with Mesa's EGL and llvmpipe as the
-# fallback device.
+# OpenVDB and libzip (.vdb, .npz), ISA-L (the crc32), spdlog; GLVND's EGL with Mesa's EGL and
+# llvmpipe as the fallback device.
 RUN apt-get update && apt-get install -y --no-install-recommends \
       libgrpc++1.51 libprotobuf32 libssl3 libdraco7 libassimp5 libpng16-16 libspdlog1.10 libfmt9 \
-      libopenvdb10.0 libzip4 \
+      libopenvdb10.0 libzip4 libisal2 \
       libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 \
       libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri \
  && rm -rf /var/lib/apt/lists/*

@@ -8,4 +8,5 @@ add_library(voxel_common STATIC
   rle.cc
   status.cc
 )
-target_link_libraries(voxel_common PUBLIC glm::glm nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
+# The wire's crc32 by ISA-L (libisal-dev): zlib's values, several times faster (rle.cc).
+target_link_libraries(voxel_common PUBLIC glm::glm nlohmann_json::nlohmann_json PRIVATE PkgConfig::ISAL)

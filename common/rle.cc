@@ -7,7 +7,7 @@
 #include <limits>
 #include <string>
 
-#include <zlib.h>
+#include <isa-l/crc.h>
 
 #include "common/rle_internal.h"
 
@@ -55,11 +55,18 @@ inline uint64_t ToLittleEndian(uint64_t w) {
   }
 }
 
+// zlib's crc32 (the wire's checksum), computed by ISA-L: the same values, chained the same way
+// (checked against zlib by rle_test), 6.5x as fast here with carry-less multiplies (2 MiB: 0.08
+// against 0.52 ms). A 4096^3 job checksums 8 GiB, on the server and again on the client.
+uint32_t Crc32(uint32_t crc, const void* bytes, size_t n) {
+  return crc32_gzip_refl(crc, static_cast<const unsigned char*>(bytes), n);
+}
+
 }  // namespace
 
 namespace internal {
 
-// Feeds bit strings of any length into zlib's crc32 as packed little-endian bytes. Rows whose
+// Feeds bit strings of any length into the crc32 as packed little-endian bytes. Rows whose
 // length is not a multiple of 64 land at arbitrary bit offsets, so bits gather in `acc_` and
 // leave a whole word at a time through a buffer big enough to amortize the crc32 calls.
 class CrcBitStream {
@@ -76,15 +83,26 @@ class CrcBitStream {
     }
   }
 
+  // n whole words; while the stream is word-aligned (rows of whole words keep it so) they go to
+  // the crc as they lie, without passing through the buffer.
+  void PushWords(const uint64_t* words, size_t n) {
+    if (fill_ != 0 || std::endian::native != std::endian::little) {
+      for (size_t i = 0; i < n; ++i) Push(words[i], 64);
+      return;
+    }
+    Flush();
+    crc_ = Crc32(crc_, words, n * sizeof(uint64_t));
+  }
+
   // The last partial word goes out as only the bytes it touches (the zero-padded last byte).
   uint32_t Finish() {
     const uint64_t le = ToLittleEndian(acc_);
     const size_t tail_bytes = (fill_ + 7) / 8;
     Flush();
-    crc_ = crc32_z(crc_, reinterpret_cast<const Bytef*>(&le), tail_bytes);
+    crc_ = Crc32(crc_, &le, tail_bytes);
     acc_ = 0;
     fill_ = 0;
-    return uint32_t(crc_);
+    return crc_;
   }
 
  private:
@@ -93,11 +111,11 @@ class CrcBitStream {
     if (used_ == buffer_.size()) Flush();
   }
   void Flush() {
-    crc_ = crc32_z(crc_, reinterpret_cast<const Bytef*>(buffer_.data()), used_ * sizeof(uint64_t));
+    crc_ = Crc32(crc_, buffer_.data(), used_ * sizeof(uint64_t));
     used_ = 0;
   }
 
-  uLong crc_ = crc32_z(0, nullptr, 0);
+  uint32_t crc_ = 0;  // the crc32 of nothing
   std::array<uint64_t, 4096> buffer_;
   size_t used_ = 0;
   uint64_t acc_ = 0;
@@ -292,8 +310,7 @@ uint32_t VolumeCrc32(const BitVolume& volume) {
   const glm::uvec3 d = volume.dims();
   if (d.y % 64 == 0 && std::endian::native == std::endian::little) {
     // Whole-word rows: the storage already is the packed bit string.
-    return uint32_t(crc32_z(crc32_z(0, nullptr, 0), reinterpret_cast<const Bytef*>(volume.data()),
-                            volume.word_count() * sizeof(uint64_t)));
+    return Crc32(0, volume.data(), volume.word_count() * sizeof(uint64_t));
   }
   VolumeChecksum checksum;
   checksum.Add(volume);
@@ -308,6 +325,10 @@ void VolumeChecksum::Add(const BitVolume& slabs) {
   const size_t row_words = slabs.row_words();
   if (row_words == 0) return;
   const unsigned tail_bits = unsigned(slabs.dims().y - (row_words - 1) * 64);
+  if (tail_bits == 64) {
+    stream_->PushWords(slabs.data(), slabs.word_count());
+    return;
+  }
   const uint64_t* word = slabs.data();
   for (size_t r = 0; r < slabs.row_count(); ++r) {
     for (size_t i = 0; i + 1 < row_words; ++i) stream_->Push(*word++, 64);

@@ -12,6 +12,7 @@ packages=(
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc libssl-dev
   zlib1g-dev libpng-dev libassimp-dev prometheus-cpp-dev libcli11-dev nlohmann-json3-dev
   libopenvdb-dev libboost-dev libzip-dev  # .vdb (OpenVDB's headers need Boost's) and .npz
+  libisal-dev  # ISA-L: the wire's crc32, several times zlib's speed
 )
 if [ "${1:-}" != --build-only ]; then
   packages+=(

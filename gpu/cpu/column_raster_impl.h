@@ -26,6 +26,30 @@ void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, 
     V[c] = SnapToSubpixel(double(p[c][frame[1]]), scale);
     W[c] = double(p[c][frame[2]]);
   }
+  // Most triangles of a fine mesh on a coarse grid cover no column center: that is known from
+  // the snapped box, before any of the plane's arithmetic.
+  // Pixel centers (i + 0.5) in subpixel units are one * i + half; an arithmetic shift floors.
+  const int64_t half = int64_t(scale) / 2, one = int64_t(scale);
+  auto floor_div = [subpixel_bits](int64_t a) { return a >> subpixel_bits; };
+  auto first_center = [&](int64_t lo) { return std::max<int64_t>(0, floor_div(lo - half + one - 1)); };
+  auto last_center = [&](int64_t hi, uint32_t n) {
+    return std::min<int64_t>(int64_t(n) - 1, floor_div(hi - half));
+  };
+  const int64_t i0 = first_center(std::min({U[0], U[1], U[2]}));
+  const int64_t i1 = last_center(std::max({U[0], U[1], U[2]}), nu);
+  const int64_t j0 = first_center(std::min({V[0], V[1], V[2]}));
+  const int64_t j1 = last_center(std::max({V[0], V[1], V[2]}), nv);
+  if (i0 > i1 || j0 > j1) return;
+
+  int64_t area = (U[1] - U[0]) * (V[2] - V[0]) - (V[1] - V[0]) * (U[2] - U[0]);
+  if (area == 0) return;  // edge-on: no column crosses it
+  const bool front = area > 0;
+  if (area < 0) {
+    std::swap(U[1], U[2]);
+    std::swap(V[1], V[2]);
+    std::swap(W[1], W[2]);
+    area = -area;
+  }
   // Depth comes from the unsnapped plane, so snapping moves only which columns a triangle
   // covers, never where it crosses them; clamping to the triangle's depth range keeps columns
   // that snapping added near a steep triangle's edge on the triangle.
@@ -36,28 +60,6 @@ void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, 
   const double nu_ = e1.y * e2.z - e1.z * e2.y, nv_ = e1.z * e2.x - e1.x * e2.z;
   const double nw_ = e1.x * e2.y - e1.y * e2.x;
   const double w_min = std::min({W[0], W[1], W[2]}), w_max = std::max({W[0], W[1], W[2]});
-  int64_t area = (U[1] - U[0]) * (V[2] - V[0]) - (V[1] - V[0]) * (U[2] - U[0]);
-  if (area == 0) return;  // edge-on: no column crosses it
-  const bool front = area > 0;
-  if (area < 0) {
-    std::swap(U[1], U[2]);
-    std::swap(V[1], V[2]);
-    std::swap(W[1], W[2]);
-    area = -area;
-  }
-  // Pixel centers (i + 0.5) in subpixel units are one * i + half.
-  const int64_t half = int64_t(scale) / 2, one = int64_t(scale);
-  auto floor_div = [](int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
-  auto first_center = [&](int64_t lo) { return std::max<int64_t>(0, floor_div(lo - half + one - 1, one)); };
-  auto last_center = [&](int64_t hi, uint32_t n) {
-    return std::min<int64_t>(int64_t(n) - 1, floor_div(hi - half, one));
-  };
-  const int64_t i0 = first_center(std::min({U[0], U[1], U[2]}));
-  const int64_t i1 = last_center(std::max({U[0], U[1], U[2]}), nu);
-  const int64_t j0 = first_center(std::min({V[0], V[1], V[2]}));
-  const int64_t j1 = last_center(std::max({V[0], V[1], V[2]}), nv);
-  if (i0 > i1 || j0 > j1) return;
-
   // Depth gradient per column step, for the tolerance of GL's float interpolation.
   const double inv_area = 1.0 / double(area);
   const double du = ((W[1] - W[0]) * double(V[2] - V[0]) - (W[2] - W[0]) * double(V[1] - V[0])) *

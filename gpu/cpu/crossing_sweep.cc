@@ -117,9 +117,18 @@ Status CollectCrossings(const SweepInput& in, const JobTables& tables, int axis,
   ParallelForChunks(count, in.threads, 1024, [&](size_t chunk, size_t b, size_t e) {
     BigVector<KeyedCrossing>& part = (*parts)[chunk];
     for (size_t index = b; index < e; ++index) {
-      if (((index - b) & 4095) == 4095 && (stopped.load(std::memory_order_relaxed) || !cancel.Check().ok())) {
-        stopped = true;
-        return;
+      if (((index - b) & 4095) == 4095) {
+        if (stopped.load(std::memory_order_relaxed) || !cancel.Check().ok()) {
+          stopped = true;
+          return;
+        }
+        // A cold part would grow by doubling, first-touching about twice what it ends with
+        // (page faults are most of a cold job here): reserve what the chunk's first triangles
+        // predict instead, once.
+        if (index - b == 4095) {
+          const size_t predicted = part.size() * (e - b) / 4096 * 5 / 4 + 1024;
+          if (part.capacity() < predicted) part.reserve(predicted);
+        }
       }
       const size_t t = triangles != nullptr ? triangles[index] : index;
       const uint32_t g = tables.group_of_triangle[t];
@@ -152,6 +161,7 @@ Status CollectCrossings(const SweepInput& in, const JobTables& tables, int axis,
     for (const KeyedCrossing& k : part) ++out->offsets[k.key + 1];
   }
   for (size_t c = 0; c < columns; ++c) out->offsets[c + 1] += out->offsets[c];
+  out->crossings.clear();  // not copied when it grows: every element is written below
   out->crossings.resize(total);
   // offsets[c] walks from c's start to its end, which is c + 1's start; then shift back.
   for (const auto& part : *parts)
@@ -163,22 +173,34 @@ Status CollectCrossings(const SweepInput& in, const JobTables& tables, int axis,
 
 // Splits the slabs of `range` into runs whose Y and Z crossings number about `budget` at most
 // (one run when the whole range does, or when budget is 0): each triangle's projected areas on
-// the Y and Z planes, spread evenly over the slabs of its span (`spans`, per triangle).
-std::vector<SlabRange> PlanSlabRanges(const SweepInput& in, const std::vector<SlabRange>& spans,
-                                      SlabRange range, uint64_t budget) {
+// the Y and Z planes, spread evenly over the slabs of its span. Sets *spans to each triangle's
+// span (TriangleSlabs).
+std::vector<SlabRange> PlanSlabRanges(const SweepInput& in, SlabRange range, uint64_t budget,
+                                      std::vector<SlabRange>* spans) {
   const uint32_t nx = in.grid.dims.x;
-  std::vector<double> density(size_t(nx) + 1, 0.0);
   const std::vector<glm::dvec3>& positions = *in.positions;
-  for (size_t t = 0; t < spans.size(); ++t) {
-    const SlabRange span = spans[t];
-    if (span.x_begin >= span.x_end) continue;
-    const glm::uvec3 tri = in.mesh->triangles[t];
-    const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
-    const double columns = ExpectedColumns(p, 1) + ExpectedColumns(p, 2);
-    const double per_slab = columns / double(span.x_end - span.x_begin);
-    density[span.x_begin] += per_slab;
-    density[span.x_end] -= per_slab;
-  }
+  const size_t count = in.mesh->triangles.size();
+  spans->resize(count);
+  // Per thread: on a small job this loop over the triangles is a tenth of the time.
+  std::vector<std::vector<double>> parts(std::max(1u, in.threads));
+  ParallelForChunks(count, in.threads, 4096, [&](size_t chunk, size_t b, size_t e) {
+    std::vector<double>& part = parts[chunk];
+    part.assign(size_t(nx) + 1, 0.0);
+    for (size_t t = b; t < e; ++t) {
+      const glm::uvec3 tri = in.mesh->triangles[t];
+      const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
+      const SlabRange span = TriangleSlabs(p, nx);
+      (*spans)[t] = span;
+      if (span.x_begin >= span.x_end) continue;
+      const double columns = ExpectedColumns(p, 1) + ExpectedColumns(p, 2);
+      const double per_slab = columns / double(span.x_end - span.x_begin);
+      part[span.x_begin] += per_slab;
+      part[span.x_end] -= per_slab;
+    }
+  });
+  std::vector<double> density(size_t(nx) + 1, 0.0);
+  for (const std::vector<double>& part : parts)
+    for (size_t x = 0; x < part.size(); ++x) density[x] += part[x];
   std::vector<SlabRange> ranges;
   double running = 0.0, held = 0.0;
   uint32_t begin = range.x_begin;
@@ -608,14 +630,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   // run's; the X columns run through every slab and are collected whole, first.
   std::vector<SlabRange> spans;  // per triangle: the slabs it may reach
   std::vector<SlabRange> runs{range};
-  if (spec.axes[1] || spec.axes[2]) {
-    spans.reserve(in.mesh->triangles.size());
-    for (const glm::uvec3& tri : in.mesh->triangles) {
-      const glm::dvec3 p[3] = {(*in.positions)[tri[0]], (*in.positions)[tri[1]], (*in.positions)[tri[2]]};
-      spans.push_back(TriangleSlabs(p, d.x));
-    }
-    runs = PlanSlabRanges(in, spans, range, in.run_crossings);
-  }
+  if (spec.axes[1] || spec.axes[2]) runs = PlanSlabRanges(in, range, in.run_crossings, &spans);
   const size_t rw_words = (size_t(d.y) + 63) / 64;
   uint32_t cell = 1;
   if (winding) {
@@ -645,6 +660,13 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
       for (auto& part : buffers.keyed_parts) Release(&part);
     RETURN_IF_ERROR(cancel.Check());
     ResolveXColumns(in, tables, split_open, release, &buffers);
+    // Only the winding refinement reads the X crossings after their toggles: otherwise Y takes
+    // over their pages, already faulted in, when it has fewer of its own (a cold job: none).
+    if (!winding && !release && spec.axes[1] &&
+        axes[1].crossings.capacity() < axes[0].crossings.capacity()) {
+      axes[1].crossings.swap(axes[0].crossings);
+      axes[1].offsets.swap(axes[0].offsets);
+    }
   }
   RETURN_IF_ERROR(cancel.Check());
   times->crossings_ms = MsSince(start);

@@ -398,7 +398,8 @@ TEST(VolumeChecksumTest, SlabsInAnyPiecesGiveTheWholeVolumesCrcAndCount) {
         checksum.Add(part);
       }
       EXPECT_EQ(checksum.solid_voxels(), v.Count());
-      EXPECT_EQ(checksum.Finish(), VolumeCrc32(v)) << d.x << "x" << d.y << "x" << d.z << " " << piece;
+      // Against zlib itself: rows of whole words (ny = 64, 128) go to the crc as they lie.
+      EXPECT_EQ(checksum.Finish(), ZlibCrcOfPackBits(v)) << d.x << "x" << d.y << "x" << d.z << " " << piece;
     }
   }
 }

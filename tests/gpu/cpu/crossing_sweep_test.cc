@@ -325,7 +325,8 @@ TEST(CrossingSweepTest, TrimKeptBoundsWhatTheEngineKeepsBetweenJobs) {
     StatusOr<VoxelizeResult> first = voxelizer.Voxelize(*mesh, grid, VoxelizeOptions(), CancelToken());
     ASSERT_TRUE(first.ok());
     const uint64_t kept = voxelizer.KeptBytes();
-    EXPECT_GT(kept, uint64_t(1) << 20) << (sweep ? "sweep" : "pass by pass") << ": warm buffers";
+    // (The sweep's Y crossings reuse the X crossings' buffer, so it keeps about 0.9 MiB here.)
+    EXPECT_GT(kept, uint64_t(1) << 19) << (sweep ? "sweep" : "pass by pass") << ": warm buffers";
     voxelizer.TrimKept(kept);
     EXPECT_EQ(voxelizer.KeptBytes(), kept) << "within the bound: kept";
     voxelizer.TrimKept(kept / 3);
