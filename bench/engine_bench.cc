@@ -122,8 +122,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag_function("--no-batching", [&](int64_t) { options.batching = false; },
                         "one pass per group");
-  app.add_flag_function("--pass-by-pass", [&](int64_t) { backend_options.cpu_sweep = false; },
-                        "CPU backend: whole volumes per pass, as the GL backend (for comparison)");
+  app.add_flag_function("--pass-by-pass",
+                        [&](int64_t) { backend_options.cpu_sweep = backend_options.gl_device_vote = false; },
+                        "whole volumes per pass, voted on the host: the CPU backend without its\n"
+                        "sweep, the GL backend reading back every pass (for comparison)");
   bool streamed = false;
   app.add_flag("--streamed", streamed,
                "hand the slabs to a sink that drops them, as the server does, instead of\n"
@@ -147,12 +149,12 @@ int main(int argc, char** argv) {
   StatusOr<std::unique_ptr<gpu::SliceBackend>> backend = gpu::CreateBackend(backend_options);
   if (!backend.ok()) return std::fprintf(stderr, "%s\n", backend.status().ToString().c_str()), 1;
   gpu::EngineMemory engine_memory;
-  engine_memory.sweep = backend.value()->RendersWholeSolid();
+  const auto* cpu = dynamic_cast<const gpu::CpuSliceBackend*>(backend.value().get());
+  engine_memory.sweep = cpu != nullptr && cpu->RendersWholeSolid();  // the sweep's model
   engine_memory.threads = backend_options.cpu_threads != 0 ? unsigned(backend_options.cpu_threads)
                                                           : std::max(1u, std::thread::hardware_concurrency());
   const double estimate_mib =
       double(gpu::EstimateEngineBytes(*mesh, *grid, options, engine_memory)) / (1 << 20);
-  const auto* cpu = dynamic_cast<const gpu::CpuSliceBackend*>(backend.value().get());
   gpu::Voxelizer voxelizer(std::move(backend).value());
 
   std::map<std::string, std::vector<double>> stages;
@@ -195,6 +197,7 @@ int main(int argc, char** argv) {
         {"solid_voxels", last.solid_voxels},
         {"winding_evaluations", last.winding_evaluations},
         {"winding_voxels", last.winding_voxels},
+        {"readback_bytes", last.readback_bytes},
         {"repeat", repeat},
         {"cold_ms", Thousandths(cold_ms)},
         {"median_ms", median},
@@ -211,8 +214,9 @@ int main(int argc, char** argv) {
                 last.passes[1], last.passes[2], (unsigned long long)last.solid_voxels);
     std::printf("  cold %.2f ms; median of %d warm runs:", cold_ms, repeat);
     for (const auto& [stage, values] : stages) std::printf(" %s %.2f", stage.c_str(), Median(values));
-    std::printf(" (ms); peak RSS %.1f MiB; engine estimate %.1f MiB%s\n", peak_rss_mib,
-                estimate_mib, streamed ? " (streamed, no volume)" : " (plus the returned volume)");
+    std::printf(" (ms); read back %.1f MiB; peak RSS %.1f MiB; engine estimate %.1f MiB%s\n",
+                double(last.readback_bytes) / (1 << 20), peak_rss_mib, estimate_mib,
+                streamed ? " (streamed, no volume)" : " (plus the returned volume)");
   }
   return 0;
 }

@@ -8,6 +8,7 @@ add_library(voxel_engine STATIC
   backend_factory.cc
   context_pool.cc
   grid_space.cc
+  host_winding.cc
   option_names.cc
   pass_plan.cc
   vote.cc
@@ -21,6 +22,7 @@ add_library(voxel_engine STATIC
   gl/egl_context.cc
   gl/egl_display.cc
   gl/gl_objects.cc
+  gl/gl_device_vote.cc
   gl/gl_slice_backend.cc
 )
 target_link_libraries(voxel_engine PUBLIC voxel_winding voxel_mesh_prep voxel_common Threads::Threads OpenGL::EGL

@@ -37,7 +37,10 @@ StatusOr<std::unique_ptr<SliceBackend>> CreateBackend(const BackendOptions& opti
       options.kind == BackendKind::kAuto && auto_device ? "hardware" : options.egl_device;
   if (options.kind != BackendKind::kCpu) {
     StatusOr<std::unique_ptr<GlSliceBackend>> gl = GlSliceBackend::Create(device);
-    if (gl.ok()) return std::unique_ptr<SliceBackend>(std::move(gl).value());
+    if (gl.ok()) {
+      gl.value()->set_device_vote(options.gl_device_vote);
+      return std::unique_ptr<SliceBackend>(std::move(gl).value());
+    }
     if (options.kind == BackendKind::kGl) return gl.status();
   }
   auto cpu = std::make_unique<CpuSliceBackend>(options.cpu_threads);

@@ -22,6 +22,9 @@ struct BackendOptions {
   // false: the CPU backend is driven pass by pass with whole volumes, as the GL backend is,
   // instead of its crossing sweep (for comparison; same voxels).
   bool cpu_sweep = true;
+  // false: the GL backend reads back every pass's slicemaps and votes on the host, instead of
+  // voting on the device (for comparison; same voxels).
+  bool gl_device_vote = true;
 };
 
 // kAuto: GL on a hardware EGL device (or on the device egl_device names), else the CPU

@@ -102,6 +102,8 @@ class SliceBackend {
   virtual Status RenderSurface(BitVolume* surface, const CancelToken& cancel) = 0;
   // Time of the last calls split into drawing and reading back (GL); CPU reports all as draw.
   virtual double TakeReadbackMs() { return 0.0; }
+  // Bytes read from the device to the host since Begin (0 for the CPU).
+  virtual uint64_t TakeReadbackBytes() { return 0; }
   // What the backend keeps between jobs (buffers, targets, scratch volumes) so that the next
   // job does not allocate and fault them in again, and a bound on it: Trim frees what would
   // keep more than `keep_bytes` (the next job allocates it again).

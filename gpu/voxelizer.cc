@@ -339,6 +339,7 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
     stats.solid_voxels = result.volume.Count();
     *volume_out = std::move(result.volume);
   }
+  stats.readback_bytes = backend_->TakeReadbackBytes();
   stats.stage_ms["total"] = MsSince(start);
   return stats;
 }

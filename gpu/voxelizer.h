@@ -80,6 +80,9 @@ struct VoxelizeStats {
   // decided (those in a leaking column).
   uint64_t winding_evaluations = 0;
   uint64_t winding_voxels = 0;
+  // Bytes read from the device to the host (the GL backend; 0 on the CPU): one output volume
+  // when the vote runs on the device, every pass's slicemaps when it runs on the host.
+  uint64_t readback_bytes = 0;
   std::map<std::string, double> stage_ms;   // prep, draw, readback, vote, surface, total
   std::string backend;                      // "gl: <renderer>" or "cpu"
 };

@@ -67,6 +67,7 @@ void SlabStream::End(const Status& outcome, std::map<std::string, double> stage_
     summary->set_crc32(checksum_.Finish());
     summary->set_winding_evaluations(counts.winding_evaluations);
     summary->set_winding_voxels(counts.winding_voxels);
+    summary->set_readback_bytes(counts.readback_bytes);
     stage_ms["encode"] += encode_ms_ + MsSince(t);
     for (const auto& [stage, ms] : stage_ms) (*summary->mutable_stage_ms())[stage] = ms;
     final_status = Push(std::move(item), /*wait_for_room=*/false);

@@ -39,6 +39,7 @@ namespace voxel::server {
 struct SummaryCounts {
   uint64_t winding_evaluations = 0;
   uint64_t winding_voxels = 0;
+  uint64_t readback_bytes = 0;
 };
 
 struct SlabStreamLimits {

@@ -323,6 +323,7 @@ void VoxelizeCall::OnJobDone(StatusOr<gpu::VoxelizeStats> stats, double queue_ms
     for (const auto& [stage, ms] : s.stage_ms) stage_ms[stage] = ms;
     counts.winding_evaluations = s.winding_evaluations;
     counts.winding_voxels = s.winding_voxels;
+    counts.readback_bytes = s.readback_bytes;
     spdlog::info("job={} voxelized on {}: {} solid voxels, {} groups, {} passes, {:.1f} ms",
                  job_id_, s.backend, s.solid_voxels, s.groups,
                  s.passes[0] + s.passes[1] + s.passes[2],

@@ -82,6 +82,7 @@ gtest_discover_tests(client_tests DISCOVERY_TIMEOUT 60)
 add_executable(gl_tests
   gpu/context_pool_gl_test.cc
   gpu/gl/egl_display_gl_test.cc
+  gpu/gl/gl_device_vote_gl_test.cc
   gpu/gl/gl_errors_gl_test.cc
   gpu/gl/gl_vs_cpu_gl_test.cc
 )

@@ -30,6 +30,7 @@ struct FileVoxelizer::Voxelized {
   uint64_t solid = 0;
   uint64_t winding_evaluations = 0;  // the winding vote's (0 for the others)
   uint64_t winding_voxels = 0;
+  uint64_t readback_bytes = 0;  // device to host (GL)
   std::string where;   // backend, or server and job id
   std::string upload;  // remote: bytes and quantization
   std::vector<std::pair<std::string, double>> stage_ms;  // in the order they happened
@@ -191,6 +192,7 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunLocal(const PlannedFile& fi
   out.solid = s.solid_voxels;
   out.winding_evaluations = s.winding_evaluations;
   out.winding_voxels = s.winding_voxels;
+  out.readback_bytes = s.readback_bytes;
   out.where = s.backend;
   // The engine's own "total" is the voxelize stage here; "total" is the whole file's.
   for (const auto& [name, ms] : s.stage_ms) out.stage_ms.emplace_back(name == "total" ? "voxelize" : name, ms);
@@ -241,6 +243,7 @@ StatusOr<FileVoxelizer::Voxelized> FileVoxelizer::RunRemote(const PlannedFile& f
     out.solid = r.summary.solid_voxels();
     out.winding_evaluations = r.summary.winding_evaluations();
     out.winding_voxels = r.summary.winding_voxels();
+    out.readback_bytes = r.summary.readback_bytes();
     out.where = where;
     out.first_runs_ms = r.first_runs_ms;
     for (const auto& [name, ms] : r.summary.stage_ms()) out.stage_ms.emplace_back("server." + name, ms);
@@ -400,6 +403,7 @@ FileResult FileVoxelizer::Run(const PlannedFile& file, unsigned worker, const St
     j["solid_voxels"] = v.solid;
     j["winding_evaluations"] = v.winding_evaluations;
     j["winding_voxels"] = v.winding_voxels;
+    j["readback_bytes"] = v.readback_bytes;
     j["backend"] = v.where;
     if (!v.upload.empty()) j["upload"] = v.upload;
     j["attempts"] = result.attempts;

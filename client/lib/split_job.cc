@@ -196,11 +196,12 @@ StatusOr<RemoteResult> VoxelizeSplit(const std::vector<const VoxelizerClient*>& 
   whole.header.set_x_begin(0);
   whole.header.set_x_end(nx);
   whole.first_runs_ms = results[0]->first_runs_ms;
-  uint64_t solid = 0, winding_evaluations = 0, winding_voxels = 0;
+  uint64_t solid = 0, winding_evaluations = 0, winding_voxels = 0, readback_bytes = 0;
   for (const StatusOr<RemoteResult>& r : results) {
     solid += r->summary.solid_voxels();
     winding_evaluations += r->summary.winding_evaluations();
     winding_voxels += r->summary.winding_voxels();
+    readback_bytes += r->summary.readback_bytes();
     for (const auto& [stage, ms] : r->summary.stage_ms()) {
       double& kept = (*whole.summary.mutable_stage_ms())[stage];
       kept = std::max(kept, ms);
@@ -209,6 +210,7 @@ StatusOr<RemoteResult> VoxelizeSplit(const std::vector<const VoxelizerClient*>& 
   whole.summary.set_solid_voxels(solid);
   whole.summary.set_winding_evaluations(winding_evaluations);
   whole.summary.set_winding_voxels(winding_voxels);
+  whole.summary.set_readback_bytes(readback_bytes);
   return whole;
 }
 

@@ -1,6 +1,9 @@
 #include "gpu/gl/gl_slice_backend.h"
 
+#include <algorithm>
 #include <bit>
+#include <glm/common.hpp>
+#include <glm/vec2.hpp>
 #include <glm/vec4.hpp>
 #include <cmath>
 #include <chrono>
@@ -9,6 +12,7 @@
 #include "gpu/grid_space.h"
 #include "gpu/gl/slicemap_shaders.h"
 #include "gpu/gl/surface_shader.h"
+#include "gpu/gl/vote_shaders.h"
 #include "gpu/voxelizer.h"
 
 namespace voxel::gpu {
@@ -53,8 +57,21 @@ Status GlSliceBackend::Init() {
   for (uint32_t a = 0; a < kAttachments; ++a) {
     const std::string count = "#version 450 core\n#define ATTACHMENTS " + std::to_string(a + 1) + "\n";
     ASSIGN_OR_RETURN(programs_[a], LinkProgram(kSlicemapVertexShader, count + kSlicemapFragmentShader));
+    ASSIGN_OR_RETURN(copy_programs_[a], LinkComputeProgram(count + kCopySlicemapShader));
   }
   ASSIGN_OR_RETURN(surface_program_, LinkComputeProgram(kSurfaceComputeShader));
+
+  ASSIGN_OR_RETURN(accumulate_program_, LinkComputeProgram(kAccumulateOpenShader));
+  ASSIGN_OR_RETURN(transpose_program_, LinkComputeProgram("#version 450 core\n#define SWAPS " +
+                                                         TransposeSwaps() + "\n" + kTransposeShader));
+  ASSIGN_OR_RETURN(vote_program_, LinkComputeProgram(kVoteShader));
+  const GLint units[kAttachments] = {0, 1, 2, 3, 4, 5, 6, 7};
+  for (const GlProgram& copy : copy_programs_)
+    glProgramUniform1iv(copy.get(), glGetUniformLocation(copy.get(), "slices"), GLsizei(kAttachments), units);
+  GLint64 max_block = 0;
+  glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &max_block);
+  max_ssbo_bytes_ = uint64_t(std::max<GLint64>(max_block, 1 << 24));
+  EnsureBuffer(&empty_, 16);
   surface_bits_ = MakeBuffer();
   vao_ = MakeVertexArray();
   positions_ = MakeBuffer();
@@ -91,6 +108,9 @@ Status GlSliceBackend::EnsureTargets(uint32_t width, uint32_t height) {
   for (uint32_t a = 0; a < kAttachments; ++a) {
     targets_[a] = MakeTexture2D();
     glTextureStorage2D(targets_[a].get(), 1, GL_RGBA32UI, GLsizei(target_width_), GLsizei(target_height_));
+    // Integer textures are incomplete (read as zero) with linear filters; the vote fetches them.
+    glTextureParameteri(targets_[a].get(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTextureParameteri(targets_[a].get(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     glNamedFramebufferTexture(framebuffer_.get(), GL_COLOR_ATTACHMENT0 + a, targets_[a].get(), 0);
     buffers[a] = GL_COLOR_ATTACHMENT0 + a;
   }
@@ -168,6 +188,33 @@ Status GlSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const P
       }
     pass_indices_.emplace_back(first, uint32_t(indices.size()) - first);
   }
+  pass_boxes_.assign(plan.passes.size() * 3, PassBox{{0, 0}, {0, 0}, 0, 0});
+  for (uint32_t p = 0; p < plan.passes.size(); ++p)
+    for (int axis = 0; axis < 3; ++axis) {
+      const auto f = AxisFrame(axis);
+      glm::vec2 lo(INFINITY), hi(-INFINITY);
+      uint32_t slice_lo = grid.dims[axis], slice_hi = 0;
+      for (uint32_t g : plan.passes[p].groups) {
+        const GroupRange& r = ranges[g * 3 + axis];
+        slice_lo = std::min(slice_lo, r.lo);
+        slice_hi = std::max({slice_hi, r.hi, r.sentinel == kNoSentinel ? 0u : r.sentinel + 1});
+        for (uint32_t t = 0; t < mesh.groups[g].triangle_count; ++t)
+          for (int c = 0; c < 3; ++c) {
+            const glm::vec3& q = positions_grid_[mesh.triangles[mesh.groups[g].first_triangle + t][c]];
+            lo = glm::min(lo, glm::vec2(q[f[0]], q[f[1]]));
+            hi = glm::max(hi, glm::vec2(q[f[0]], q[f[1]]));
+          }
+      }
+      PassBox& box = pass_boxes_[p * 3 + axis];
+      if (slice_lo >= slice_hi || !(lo.x <= hi.x && lo.y <= hi.y)) continue;  // draws nothing
+      // Column i is covered only where i + 0.5 lies within the snapped (by <= 1/512) vertices.
+      for (int k = 0; k < 2; ++k) {
+        const double n = grid.dims[f[k]];
+        box.lo[k] = uint32_t(std::clamp(std::floor(double(lo[k])) - 1.0, 0.0, n));
+        box.hi[k] = uint32_t(std::clamp(std::ceil(double(hi[k])) + 1.0, 0.0, n));
+      }
+      box.slice_lo = slice_lo, box.slice_hi = slice_hi;
+    }
   auto upload = [](const GlBuffer& buffer, size_t bytes, const void* data) {
     glNamedBufferData(buffer.get(), GLsizeiptr(std::max<size_t>(bytes, 16)), bytes ? data : nullptr,
                       GL_STATIC_DRAW);
@@ -178,6 +225,7 @@ Status GlSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const P
   upload(ranges_, ranges.size() * sizeof(GroupRange), ranges.data());
   upload(planes_, planes.size() * sizeof(glm::vec4), planes.data());
   readback_ms_ = 0.0;
+  readback_bytes_ = 0;
   return CheckGlError("uploading the mesh");
 }
 
@@ -206,39 +254,14 @@ Status GlSliceBackend::DrawPass(int axis, uint32_t pass_index, GLenum cull, BitV
   const auto [first_index, index_count] = pass_indices_[pass_index];
   if (index_count == 0) return Status::Ok();
 
-  if (cull == GL_NONE) {
-    glDisable(GL_CULL_FACE);
-  } else {
-    glEnable(GL_CULL_FACE);
-    glCullFace(cull);
-  }
-  glBindVertexArray(vao_.get());
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, ranges_.get());
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, planes_.get());
-  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_.get());
+  SetDrawState(cull);
   for (uint32_t v0 = 0; v0 < nv; v0 += kMaxTileSize)
     for (uint32_t u0 = 0; u0 < nu; u0 += kMaxTileSize) {
       const uint32_t w = std::min(kMaxTileSize, nu - u0), h = std::min(kMaxTileSize, nv - v0);
-      glViewport(0, 0, GLsizei(w), GLsizei(h));
       for (uint32_t base = 0; base < slices; base += kBitsPerRange) {
         RETURN_IF_ERROR(cancel.Check());
         const uint32_t attachments = std::min(kAttachments, (slices - base + 127) / 128);
-        const GLuint program = programs_[attachments - 1].get();
-        glUseProgram(program);
-        glUniform3i(glGetUniformLocation(program, "frame"), frame[0], frame[1], frame[2]);
-        glUniform4f(glGetUniformLocation(program, "tile"), float(u0), float(v0), float(w), float(h));
-        glUniform1i(glGetUniformLocation(program, "axis"), axis);
-        glUniform1i(glGetUniformLocation(program, "base"), GLint(base));
-        glUniform1ui(glGetUniformLocation(program, "first_triangle"), GLuint(first_index / 3));
-        // Only the attachments this range uses are drawn to (logic op work is per attachment).
-        static constexpr GLenum kBuffers[kAttachments] = {
-            GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3,
-            GL_COLOR_ATTACHMENT4, GL_COLOR_ATTACHMENT5, GL_COLOR_ATTACHMENT6, GL_COLOR_ATTACHMENT7};
-        glNamedFramebufferDrawBuffers(framebuffer_.get(), GLsizei(attachments), kBuffers);
-        const GLuint zero[4] = {0, 0, 0, 0};
-        for (uint32_t a = 0; a < attachments; ++a) glClearBufferuiv(GL_COLOR, GLint(a), zero);
-        glDrawElements(GL_TRIANGLES, GLsizei(index_count), GL_UNSIGNED_INT,
-                       reinterpret_cast<const void*>(uintptr_t(first_index) * sizeof(uint32_t)));
+        DrawRange(axis, pass_index, u0, v0, w, h, base, attachments);
         if (draws) ++*draws;
         // Drawing is asynchronous: finish it here so that "readback" times only the transfer.
         glFinish();
@@ -249,6 +272,7 @@ Status GlSliceBackend::DrawPass(int axis, uint32_t pass_index, GLenum cull, BitV
           glReadPixels(0, 0, GLsizei(w), GLsizei(h), GL_RGBA_INTEGER, GL_UNSIGNED_INT,
                        staging_.data() + size_t(a) * w * h * 4);
         }
+        readback_bytes_ += uint64_t(w) * h * 16 * attachments;
         RETURN_IF_ERROR(CheckGlError("slicemap draw and readback"));
         ScatterRange(axis, u0, v0, w, h, base, attachments, parity, pass.open ? odd : nullptr,
                      odd_slice);
@@ -256,6 +280,49 @@ Status GlSliceBackend::DrawPass(int axis, uint32_t pass_index, GLenum cull, BitV
       }
     }
   return Status::Ok();
+}
+
+void GlSliceBackend::SetDrawState(GLenum cull) {
+  if (cull == GL_NONE) {
+    glDisable(GL_CULL_FACE);
+  } else {
+    glEnable(GL_CULL_FACE);
+    glCullFace(cull);
+  }
+}
+
+void GlSliceBackend::DrawRange(int axis, uint32_t pass_index, uint32_t u0, uint32_t v0, uint32_t w,
+                               uint32_t h, uint32_t base, uint32_t attachments,
+                               const GLint* scissor) {
+  const auto frame = AxisFrame(axis);
+  const auto [first_index, index_count] = pass_indices_[pass_index];
+  glBindVertexArray(vao_.get());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, ranges_.get());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, planes_.get());
+  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_.get());
+  glViewport(0, 0, GLsizei(w), GLsizei(h));
+  if (scissor) {
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(scissor[0], scissor[1], scissor[2], scissor[3]);
+  } else {
+    glDisable(GL_SCISSOR_TEST);
+  }
+  const GLuint program = programs_[attachments - 1].get();
+  glUseProgram(program);
+  glUniform3i(glGetUniformLocation(program, "frame"), frame[0], frame[1], frame[2]);
+  glUniform4f(glGetUniformLocation(program, "tile"), float(u0), float(v0), float(w), float(h));
+  glUniform1i(glGetUniformLocation(program, "axis"), axis);
+  glUniform1i(glGetUniformLocation(program, "base"), GLint(base));
+  glUniform1ui(glGetUniformLocation(program, "first_triangle"), GLuint(first_index / 3));
+  // Only the attachments this range uses are drawn to (logic op work is per attachment).
+  static constexpr GLenum kBuffers[kAttachments] = {
+      GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3,
+      GL_COLOR_ATTACHMENT4, GL_COLOR_ATTACHMENT5, GL_COLOR_ATTACHMENT6, GL_COLOR_ATTACHMENT7};
+  glNamedFramebufferDrawBuffers(framebuffer_.get(), GLsizei(attachments), kBuffers);
+  const GLuint zero[4] = {0, 0, 0, 0};
+  for (uint32_t a = 0; a < attachments; ++a) glClearBufferuiv(GL_COLOR, GLint(a), zero);
+  glDrawElements(GL_TRIANGLES, GLsizei(index_count), GL_UNSIGNED_INT,
+                 reinterpret_cast<const void*>(uintptr_t(first_index) * sizeof(uint32_t)));
 }
 
 void GlSliceBackend::ScatterRange(int axis, uint32_t u0, uint32_t v0, uint32_t width,
@@ -364,6 +431,7 @@ Status GlSliceBackend::RenderSurface(BitVolume* surface, const CancelToken& canc
     const size_t bytes = slab_bytes * (x1 - x0);
     slab.resize(bytes / sizeof(uint64_t));
     glGetNamedBufferSubData(surface_bits_.get(), 0, GLsizeiptr(bytes), slab.data());
+    readback_bytes_ += bytes;
     RETURN_IF_ERROR(CheckGlError("surface pass"));
     uint64_t* dst = surface->Row(x0, 0);
     for (size_t w = 0; w < slab.size(); ++w) dst[w] |= slab[w];
@@ -373,8 +441,11 @@ Status GlSliceBackend::RenderSurface(BitVolume* surface, const CancelToken& canc
 }
 
 uint64_t GlSliceBackend::KeptBytes() const {
+  uint64_t vote = exits_.bytes + entries_.bytes + exit_totals_.bytes + entry_totals_.bytes +
+                  vote_out_.bytes + vote_staging_.capacity() * sizeof(uint64_t);
+  for (int a = 0; a < 3; ++a) vote += solid_[a].bytes + full_[a].bytes + half_[a].bytes + leak_[a].bytes;
   return uint64_t(kAttachments) * target_width_ * target_height_ * 16 + surface_bits_bytes_ +
-         staging_.capacity() * sizeof(uint32_t);
+         staging_.capacity() * sizeof(uint32_t) + vote;
 }
 
 void GlSliceBackend::Trim(uint64_t keep_bytes) {
@@ -385,10 +456,22 @@ void GlSliceBackend::Trim(uint64_t keep_bytes) {
     surface_bits_bytes_ = 0;
   }
   if (KeptBytes() > keep_bytes) {
+    for (DeviceBuffer* b : {&exits_, &entries_, &exit_totals_, &entry_totals_, &vote_out_}) *b = DeviceBuffer();
+    for (int a = 0; a < 3; ++a)
+      for (DeviceBuffer* b : {&solid_[a], &full_[a], &half_[a], &leak_[a]}) *b = DeviceBuffer();
+    std::vector<uint64_t>().swap(vote_staging_);
+  }
+  if (KeptBytes() > keep_bytes) {
     // Deleting a texture detaches it from the framebuffer; EnsureTargets makes new ones.
     for (GlTexture& target : targets_) target = GlTexture();
     target_width_ = target_height_ = 0;
   }
+}
+
+uint64_t GlSliceBackend::TakeReadbackBytes() {
+  const uint64_t bytes = readback_bytes_;
+  readback_bytes_ = 0;
+  return bytes;
 }
 
 double GlSliceBackend::TakeReadbackMs() {

@@ -81,6 +81,7 @@ def _summary(result: VoxelizeResult, outputs: Sequence[str]) -> dict:
             "triangles": result.stats.triangles, "job_id": result.stats.job_id,
             "winding_evaluations": result.stats.winding_evaluations,
             "winding_voxels": result.stats.winding_voxels,
+            "readback_bytes": result.stats.readback_bytes,
             "stage_ms": result.stats.stage_ms, "outputs": list(outputs)}
 
 

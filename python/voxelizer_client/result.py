@@ -12,8 +12,9 @@ class VoxelizeStats:
     """The job as the server reports it: parts after grouping, draws over all three axes,
     triangles received and left out as degenerate, solid voxels, milliseconds per stage
     ("upload", "decode", "queue", "prep", "draw", ..., "total"), the job id its log lines
-    carry, and for the winding vote the winding numbers evaluated and the voxels they decided
-    (0 when no column leaked, and for the other votes)."""
+    carry, for the winding vote the winding numbers evaluated and the voxels they decided
+    (0 when no column leaked, and for the other votes), and the bytes the engine read back
+    from the device (0 on the CPU backend)."""
     job_id: str
     groups: int
     passes: int
@@ -23,6 +24,7 @@ class VoxelizeStats:
     stage_ms: dict[str, float] = field(default_factory=dict)
     winding_evaluations: int = 0
     winding_voxels: int = 0
+    readback_bytes: int = 0
 
 
 @dataclass(frozen=True)
@@ -55,7 +57,8 @@ def make_result(header: pb.VolumeHeader, summary: pb.VolumeSummary,
         job_id=header.job_id, groups=header.groups, passes=header.passes,
         triangles=header.triangles, dropped_triangles=header.dropped_triangles,
         solid_voxels=summary.solid_voxels, stage_ms=dict(summary.stage_ms),
-        winding_evaluations=summary.winding_evaluations, winding_voxels=summary.winding_voxels)
+        winding_evaluations=summary.winding_evaluations, winding_voxels=summary.winding_voxels,
+        readback_bytes=summary.readback_bytes)
     o = header.origin
     return VoxelizeResult(volume=volume, origin=(o.x, o.y, o.z), voxel_size=header.voxel_size,
                           stats=stats, header=header, summary=summary)

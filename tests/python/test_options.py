@@ -24,9 +24,11 @@ class OptionsTest(unittest.TestCase):
 
     def test_the_summary_winding_counts_reach_the_stats(self):
         header = pb.VolumeHeader(nx=1, ny=1, nz=1, voxel_size=1.0, job_id="j")
-        summary = pb.VolumeSummary(solid_voxels=1, winding_evaluations=7, winding_voxels=5)
+        summary = pb.VolumeSummary(solid_voxels=1, winding_evaluations=7, winding_voxels=5,
+                                   readback_bytes=9)
         stats = make_result(header, summary, np.ones((1, 1, 1), bool)).stats
         self.assertEqual((stats.winding_evaluations, stats.winding_voxels), (7, 5))
+        self.assertEqual(stats.readback_bytes, 9)
         stats = make_result(header, pb.VolumeSummary(), np.zeros((1, 1, 1), bool)).stats
         self.assertEqual((stats.winding_evaluations, stats.winding_voxels), (0, 0))
 

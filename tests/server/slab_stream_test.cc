@@ -67,7 +67,7 @@ TEST(SlabStreamTest, SlabsArriveAsHeaderRunsAndSummaryThatDecodeToTheVolume) {
       header.set_nx(dims.x);
       ASSERT_TRUE(stream.Start(header).ok());
       for (uint32_t x = 0; x < dims.x; ++x) ASSERT_TRUE(stream.AddSlab(x, SlabOf(volume, x)).ok());
-      stream.End(Status::Ok(), {{"draw", 1.5}}, SummaryCounts{7, 5});
+      stream.End(Status::Ok(), {{"draw", 1.5}}, SummaryCounts{7, 5, 9});
       ASSERT_TRUE(writer.outcome.has_value());
       EXPECT_TRUE(writer.outcome->ok()) << writer.outcome->ToString();
 
@@ -82,6 +82,7 @@ TEST(SlabStreamTest, SlabsArriveAsHeaderRunsAndSummaryThatDecodeToTheVolume) {
       EXPECT_TRUE(summary.stage_ms().count("encode"));
       EXPECT_EQ(summary.winding_evaluations(), 7u);
       EXPECT_EQ(summary.winding_voxels(), 5u);
+      EXPECT_EQ(summary.readback_bytes(), 9u);
       BitVolume decoded(dims);
       uint32_t next = 0;
       for (size_t i = 1; i + 1 < writer.written.size(); ++i) {
