@@ -96,9 +96,16 @@ SlabRange TriangleSlabs(const glm::dvec3 (&p)[3], uint32_t nx) {
 // sorts the crossings by column. For Y and Z only the columns of `slabs` are kept, keyed from
 // the range's first slab (their keys put a slab's columns together). The token's error, if it
 // stops the rasterization (checked every few thousand triangles).
+// `visit(chunk, t, p)` sees each triangle t (grid positions p) on the thread of its chunk
+// (chunk < in.threads) before it is rasterized: a pass over the triangles that rides along.
+struct NoVisit {
+  void operator()(size_t, size_t, const glm::dvec3 (&)[3]) const {}
+};
+template <typename Visit = NoVisit>
 Status CollectCrossings(const SweepInput& in, const JobTables& tables, int axis, bool split_open,
                         const uint32_t* triangles, size_t count, SlabRange slabs,
-                        const CancelToken& cancel, KeyedParts* parts, AxisCrossings* out) {
+                        const CancelToken& cancel, KeyedParts* parts, AxisCrossings* out,
+                        Visit&& visit = Visit()) {
   const PreparedMesh& mesh = *in.mesh;
   const PassPlan& plan = *in.plan;
   const auto frame = AxisFrame(axis);
@@ -139,6 +146,7 @@ Status CollectCrossings(const SweepInput& in, const JobTables& tables, int axis,
       const bool keep_all = pass.open && split_open;  // totals count every crossing
       const glm::uvec3 tri = mesh.triangles[t];
       const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
+      visit(chunk, t, p);
       RasterizeColumns(axis, p, in.subpixel_bits, nu, nv, [&](const ColumnHit& hit, bool covered) {
         if (axis != 0) {
           const uint32_t x = HitX(axis, hit);
@@ -171,52 +179,58 @@ Status CollectCrossings(const SweepInput& in, const JobTables& tables, int axis,
   return Status::Ok();
 }
 
-// Splits the slabs of `range` into runs whose Y and Z crossings number about `budget` at most
-// (one run when the whole range does, or when budget is 0): each triangle's projected areas on
-// the Y and Z planes, spread evenly over the slabs of its span. Sets *spans to each triangle's
-// span (TriangleSlabs).
-std::vector<SlabRange> PlanSlabRanges(const SweepInput& in, SlabRange range, uint64_t budget,
-                                      std::vector<SlabRange>* spans) {
-  const uint32_t nx = in.grid.dims.x;
-  const std::vector<glm::dvec3>& positions = *in.positions;
-  const size_t count = in.mesh->triangles.size();
-  spans->resize(count);
-  // Per thread: on a small job this loop over the triangles is a tenth of the time.
-  std::vector<std::vector<double>> parts(std::max(1u, in.threads));
-  ParallelForChunks(count, in.threads, 4096, [&](size_t chunk, size_t b, size_t e) {
-    std::vector<double>& part = parts[chunk];
-    part.assign(size_t(nx) + 1, 0.0);
-    for (size_t t = b; t < e; ++t) {
-      const glm::uvec3 tri = in.mesh->triangles[t];
-      const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
-      const SlabRange span = TriangleSlabs(p, nx);
-      (*spans)[t] = span;
-      if (span.x_begin >= span.x_end) continue;
-      const double columns = ExpectedColumns(p, 1) + ExpectedColumns(p, 2);
-      const double per_slab = columns / double(span.x_end - span.x_begin);
-      part[span.x_begin] += per_slab;
-      part[span.x_end] -= per_slab;
-    }
-  });
-  std::vector<double> density(size_t(nx) + 1, 0.0);
-  for (const std::vector<double>& part : parts)
-    for (size_t x = 0; x < part.size(); ++x) density[x] += part[x];
-  std::vector<SlabRange> ranges;
-  double running = 0.0, held = 0.0;
-  uint32_t begin = range.x_begin;
-  for (uint32_t x = 0; x < range.x_end; ++x) {
-    running += density[x];
-    if (x < range.x_begin) continue;
-    if (budget > 0 && x > begin && held + running > double(budget)) {
-      ranges.push_back({begin, x});
-      begin = x;
-      held = 0.0;
-    }
-    held += running;
+// Splits slabs into runs whose Y and Z crossings number about a budget at most: each
+// triangle's projected areas on the Y and Z planes, spread evenly over the slabs of its span
+// (TriangleSlabs). Add sees every triangle once, from any thread, chunk < threads (so it can
+// ride along another pass over the triangles); then Runs cuts them.
+class SlabPlanner {
+ public:
+  // Without `planning` it plans nothing: one run, and no spans are held.
+  SlabPlanner(const SweepInput& in, bool planning)
+      : nx_(in.grid.dims.x), parts_(std::max(1u, in.threads)),
+        spans(planning ? in.mesh->triangles.size() : 0) {}
+
+  void Add(size_t chunk, size_t t, const glm::dvec3 (&p)[3]) {
+    std::vector<double>& part = parts_[chunk];
+    if (part.empty()) part.assign(size_t(nx_) + 1, 0.0);
+    const SlabRange span = TriangleSlabs(p, nx_);
+    spans[t] = span;
+    if (span.x_begin >= span.x_end) return;
+    const double columns = ExpectedColumns(p, 1) + ExpectedColumns(p, 2);
+    const double per_slab = columns / double(span.x_end - span.x_begin);
+    part[span.x_begin] += per_slab;
+    part[span.x_end] -= per_slab;
   }
-  if (begin < range.x_end) ranges.push_back({begin, range.x_end});
-  return ranges;
-}
+
+  // The runs of `range` (one when the whole range fits, or when budget is 0).
+  std::vector<SlabRange> Runs(SlabRange range, uint64_t budget) const {
+    std::vector<double> density(size_t(nx_) + 1, 0.0);
+    for (const std::vector<double>& part : parts_)
+      for (size_t x = 0; x < part.size(); ++x) density[x] += part[x];
+    std::vector<SlabRange> ranges;
+    double running = 0.0, held = 0.0;
+    uint32_t begin = range.x_begin;
+    for (uint32_t x = 0; x < range.x_end; ++x) {
+      running += density[x];
+      if (x < range.x_begin) continue;
+      if (budget > 0 && x > begin && held + running > double(budget)) {
+        ranges.push_back({begin, x});
+        begin = x;
+        held = 0.0;
+      }
+      held += running;
+    }
+    if (begin < range.x_end) ranges.push_back({begin, range.x_end});
+    return ranges;
+  }
+
+ private:
+  uint32_t nx_;
+  std::vector<std::vector<double>> parts_;  // per chunk: density steps over the slabs
+
+ public:
+  std::vector<SlabRange> spans;  // per triangle: the slabs it may reach
+};
 
 // Resolves one column's crossings into toggle positions of its axis's signals: solid = OR of
 // the passes' parities (an open pass split by sign contributes its parity only where its
@@ -627,10 +641,33 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   const JobTables tables = MakeJobTables(*in.mesh, plan);
 
   // Y and Z crossings are collected a run of slabs at a time, so that a huge grid holds only a
-  // run's; the X columns run through every slab and are collected whole, first.
-  std::vector<SlabRange> spans;  // per triangle: the slabs it may reach
+  // run's; the X columns run through every slab and are collected whole, first. The runs are
+  // planned during the X collection's pass over the triangles (on a small job a pass of its
+  // own was a tenth of the time), or in a pass of their own when X is not drawn.
+  const bool plan_runs = spec.axes[1] || spec.axes[2];
+  SlabPlanner planner(in, plan_runs);
+  if (plan_runs && !spec.axes[0]) {
+    ParallelForChunks(in.mesh->triangles.size(), in.threads, 4096, [&](size_t chunk, size_t b, size_t e) {
+      for (size_t t = b; t < e; ++t) {
+        const glm::uvec3 tri = in.mesh->triangles[t];
+        const glm::dvec3 p[3] = {(*in.positions)[tri[0]], (*in.positions)[tri[1]], (*in.positions)[tri[2]]};
+        planner.Add(chunk, t, p);
+      }
+    });
+  }
+  std::array<AxisCrossings, 3>& axes = buffers.axes;
+  if (spec.axes[0]) {
+    RETURN_IF_ERROR(cancel.Check());
+    auto plan_along = [&](size_t chunk, size_t t, const glm::dvec3 (&p)[3]) {
+      if (plan_runs) planner.Add(chunk, t, p);
+    };
+    RETURN_IF_ERROR(CollectCrossings(in, tables, 0, split_open, nullptr, in.mesh->triangles.size(),
+                                     {0, d.x}, cancel, &buffers.keyed_parts, &axes[0], plan_along));
+    buffers.NotePeak();
+  }
+  const std::vector<SlabRange>& spans = planner.spans;
   std::vector<SlabRange> runs{range};
-  if (spec.axes[1] || spec.axes[2]) runs = PlanSlabRanges(in, range, in.run_crossings, &spans);
+  if (plan_runs) runs = planner.Runs(range, in.run_crossings);
   const size_t rw_words = (size_t(d.y) + 63) / 64;
   uint32_t cell = 1;
   if (winding) {
@@ -644,7 +681,6 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     runs.swap(narrow);
   }
   const bool release = runs.size() > 1 && !winding;  // a large job: free what is done with as it goes
-  std::array<AxisCrossings, 3>& axes = buffers.axes;
   const size_t rw = (size_t(d.y) + 63) / 64;
   std::vector<uint64_t>& x_leak = buffers.x_leak;
   x_leak.assign(size_t(d.z) * rw, 0);
@@ -652,10 +688,6 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   x_toggles.offsets.assign(size_t(d.x) + 1, 0);
   x_toggles.toggles.clear();
   if (spec.axes[0]) {
-    RETURN_IF_ERROR(cancel.Check());
-    RETURN_IF_ERROR(CollectCrossings(in, tables, 0, split_open, nullptr, in.mesh->triangles.size(),
-                                     {0, d.x}, cancel, &buffers.keyed_parts, &axes[0]));
-    buffers.NotePeak();
     if (release)
       for (auto& part : buffers.keyed_parts) Release(&part);
     RETURN_IF_ERROR(cancel.Check());
