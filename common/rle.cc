@@ -56,8 +56,9 @@ inline uint64_t ToLittleEndian(uint64_t w) {
 }
 
 // zlib's crc32 (the wire's checksum), computed by ISA-L: the same values, chained the same way
-// (checked against zlib by rle_test), 6.5x as fast here with carry-less multiplies (2 MiB: 0.08
-// against 0.52 ms). A 4096^3 job checksums 8 GiB, on the server and again on the client.
+// (checked against zlib by rle_test), several times as fast with carry-less multiplies
+// (docs/benchmarks.md, bench/checksum_bench). A 4096^3 job checksums 8 GiB, on the server and
+// again on the client.
 uint32_t Crc32(uint32_t crc, const void* bytes, size_t n) {
   return crc32_gzip_refl(crc, static_cast<const unsigned char*>(bytes), n);
 }

@@ -1,8 +1,8 @@
 // Splits [0, n) into contiguous chunks run at once on the calling thread and helper threads.
 //
 // The helpers are kept per calling thread (a server worker, the CLI's main thread) and reused by
-// every later call from it: a 256^3 job makes about ten parallel loops, and in a VM a thread
-// start costs ~160 us (measured with strace -c), which was a tenth of such a job.
+// every later call from it: a small job makes about ten parallel loops, and starting their
+// threads anew each time was a tenth of such a job (docs/benchmarks.md).
 #pragma once
 
 #include <algorithm>

@@ -3,12 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <string>
-#include <thread>
 
 #include <glm/common.hpp>
 
-#include "gpu/cpu/crossing_sweep.h"
 #include "gpu/grid_space.h"
+#include "gpu/host_winding.h"
 #include "gpu/pass_plan.h"
 #include "gpu/slice_backend.h"
 #include "gpu/vote.h"
@@ -290,25 +289,11 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
         // The backend's slicemaps do not carry crossing counts: the CPU refines (stage
         // "winding"), rasterizing the Y columns as the backend does.
         const Clock::time_point winding_start = Clock::now();
-        const bool exact = backend_->ExactGeometry();
-        std::vector<glm::dvec3> positions;
-        if (exact) {
-          positions = GridPositionsExact(prepared, job_grid);
-        } else {
-          const std::vector<glm::vec3> rounded = GridPositions(prepared, job_grid);
-          positions.assign(rounded.begin(), rounded.end());
-        }
-        SweepInput input;
-        input.mesh = &prepared;
-        input.plan = &plan;
-        input.positions = &positions;
-        input.subpixel_bits = exact ? kExactSubpixelBits : kGlSubpixelBits;
-        input.grid = job_grid;
-        input.threads = std::max(1u, std::thread::hardware_concurrency());
         const std::array<const BitVolume*, 3> leaks{
             votes[0].leaked ? &votes[0].leak : nullptr, votes[1].leaked ? &votes[1].leak : nullptr,
             votes[2].leaked ? &votes[2].leak : nullptr};
-        RETURN_IF_ERROR(RefineSolidByWinding(input, leaks, cancel, &volume, &winding_counts));
+        RETURN_IF_ERROR(RefineSolidOnHost(prepared, plan, job_grid, backend_->ExactGeometry(), leaks,
+                                          cancel, &volume, &winding_counts));
         stats.stage_ms["winding"] = MsSince(winding_start);
       }
     }

@@ -384,8 +384,8 @@ Status GlSliceBackend::RenderSolid(const std::array<bool, 3>& axes, SolidVote vo
     read_ms += MsSince(read_start);
     // The slicemaps carry no crossing counts: the CPU refines, rasterizing as GL does.
     const Clock::time_point winding_start = Clock::now();
-    RETURN_IF_ERROR(RefineGlSolidByWinding(*mesh_, *plan_, positions_grid_, grid_, leak_ptrs, cancel,
-                                           &whole, winding));
+    RETURN_IF_ERROR(RefineSolidOnHost(*mesh_, *plan_, grid_, /*exact_geometry=*/false, leak_ptrs,
+                                      cancel, &whole, winding));
     winding_ms = MsSince(winding_start);
     (*stage_ms)["winding"] = winding_ms;
     const Clock::time_point hand_start = Clock::now();

@@ -441,9 +441,8 @@ Status GlSliceBackend::RenderSurface(BitVolume* surface, const CancelToken& canc
 }
 
 uint64_t GlSliceBackend::KeptBytes() const {
-  uint64_t vote = exits_.bytes + entries_.bytes + exit_totals_.bytes + entry_totals_.bytes +
-                  vote_out_.bytes + vote_staging_.capacity() * sizeof(uint64_t);
-  for (int a = 0; a < 3; ++a) vote += solid_[a].bytes + full_[a].bytes + half_[a].bytes + leak_[a].bytes;
+  uint64_t vote = vote_staging_.capacity() * sizeof(uint64_t);
+  ForEachVoteBuffer(*this, [&](const DeviceBuffer& b) { vote += b.bytes; });
   return uint64_t(kAttachments) * target_width_ * target_height_ * 16 + surface_bits_bytes_ +
          staging_.capacity() * sizeof(uint32_t) + vote;
 }
@@ -456,9 +455,7 @@ void GlSliceBackend::Trim(uint64_t keep_bytes) {
     surface_bits_bytes_ = 0;
   }
   if (KeptBytes() > keep_bytes) {
-    for (DeviceBuffer* b : {&exits_, &entries_, &exit_totals_, &entry_totals_, &vote_out_}) *b = DeviceBuffer();
-    for (int a = 0; a < 3; ++a)
-      for (DeviceBuffer* b : {&solid_[a], &full_[a], &half_[a], &leak_[a]}) *b = DeviceBuffer();
+    ForEachVoteBuffer(*this, [](DeviceBuffer& b) { b = DeviceBuffer(); });
     std::vector<uint64_t>().swap(vote_staging_);
   }
   if (KeptBytes() > keep_bytes) {

@@ -136,6 +136,16 @@ class GlSliceBackend final : public SliceBackend {
   };
   // Makes `b` hold at least `bytes` (contents undefined).
   static void EnsureBuffer(DeviceBuffer* b, size_t bytes);
+  // fn(buffer) for each buffer the device vote keeps between jobs (empty_ aside: Init makes it
+  // once), for KeptBytes and Trim; `self` is *this, const or not.
+  template <typename Self, typename Fn>
+  static void ForEachVoteBuffer(Self& self, Fn&& fn) {
+    for (auto* b : {&self.exits_, &self.entries_, &self.exit_totals_, &self.entry_totals_,
+                    &self.vote_out_})
+      fn(*b);
+    for (int a = 0; a < 3; ++a)
+      for (auto* b : {&self.solid_[a], &self.full_[a], &self.half_[a], &self.leak_[a]}) fn(*b);
+  }
   bool device_vote_ = true;
   uint64_t vote_chunk_bytes_ = kVoteChunkBytes;
   GlProgram copy_programs_[kAttachments];  // by attachment count - 1
