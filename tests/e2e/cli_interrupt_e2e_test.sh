@@ -75,7 +75,8 @@ for signal in INT TERM; do
   check "batch: SIG$signal prints the summary" "grep -q '$(summary_of "$signal" 16)' '$work/err'"
   check "batch: SIG$signal leaves no temporary" "[ \$(temporaries '$out') = 0 ]"
   written=$(find "$out" -name '*.raw' | sort)
-  first=$(echo "$written" | head -n 1)
+  # Not `echo | head -n 1`: under pipefail an early exit of head can fail the script silently.
+  first=${written%%$'\n'*}
   check "batch: SIG$signal keeps the finished files" "[ -n '$first' ]"
   for f in $written; do check "batch: $(basename "$f") is complete" "cmp -s '$f' '$first'"; done
 done
