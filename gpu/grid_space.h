@@ -22,9 +22,21 @@ namespace voxel::gpu {
 inline constexpr int kGlSubpixelBits = 8;
 inline constexpr int kExactSubpixelBits = 16;  // 4096 * 2^16 keeps edge products in int64
 
+// floor(x) and ceil(x) as integers, inline: std::floor is a library call on baseline x86-64,
+// and these run per triangle corner and per crossing. Exact wherever the result fits in int64
+// (grid and subpixel coordinates are far below that).
+inline int64_t FloorToInt(double x) {
+  const int64_t i = int64_t(x);  // truncates toward zero
+  return i - int64_t(double(i) > x);
+}
+inline int64_t CeilToInt(double x) {
+  const int64_t i = int64_t(x);
+  return i + int64_t(double(i) < x);
+}
+
 // Round half up, the same in C++ (double) and GLSL (float, exact for |x| < 2^23). `scale` is
 // 2^bits; multiplying by a power of two is exact (and much cheaper than ldexp on this hot path).
-inline int64_t SnapToSubpixel(double x, double scale) { return int64_t(std::floor(x * scale + 0.5)); }
+inline int64_t SnapToSubpixel(double x, double scale) { return FloorToInt(x * scale + 0.5); }
 
 // Along axis a the projection plane is (u, v) and the depth is w: a cyclic permutation, so
 // X -> (y, z, x), Y -> (z, x, y), Z -> (x, y, z).

@@ -86,20 +86,28 @@ uint64_t EstimateEngineBytes(const Mesh& mesh, const Grid& grid, const VoxelizeO
   const std::array<uint64_t, 3> c = EstimateCrossings(mesh, grid);
   const double x_columns = kBytesPerColumn * (w.y * w.z + 1);
   const double yz = double(c[1] + c[2]);
+  // The three axes are rasterized in one pass (their unsorted parts alive together) unless the
+  // winding vote narrows the runs.
+  const bool together = three_axes && !winding;
+  const double yz_columns = kBytesPerColumn * (w.z * w.x + w.x * w.y + 2);
   double bytes = prep;
   if (engine.run_crossings == 0 || yz <= double(engine.run_crossings)) {
     // One run: every axis's crossings at once.
-    bytes += x_columns + kBytesPerColumn * (w.z * w.x + w.x * w.y + 2) +
-             kBytesPerSortedCrossing * double(c[0] + c[1] + c[2]) +
-             kBytesPerUnsortedCrossing * double(std::max({c[0], c[1], c[2]})) +
+    const double unsorted = together ? double(c[0] + c[1] + c[2]) : double(std::max({c[0], c[1], c[2]}));
+    bytes += x_columns + yz_columns + kBytesPerSortedCrossing * double(c[0] + c[1] + c[2]) +
+             kBytesPerUnsortedCrossing * unsorted +
              (kBytesPerXToggles + kBytesPerXToggleParts) * double(c[0]);
   } else {
     // Runs of slabs: first the X crossings and their toggles, then the toggles and one run's
     // Y and Z crossings at a time (a run is cut before it passes the budget; its column
     // offsets follow its width, taken at twice the mean for uneven meshes).
-    const double x_phase = x_columns + (kBytesPerSortedCrossing + kBytesPerUnsortedCrossing +
-                                        kBytesPerXToggles) * double(c[0]);
     const double run = double(engine.run_crossings);
+    // Together, the X pass also holds Y and Z crossings up to the budget before it gives them up
+    // (or, when they fit after all, the one run's of them).
+    const double x_phase = x_columns + (kBytesPerSortedCrossing + kBytesPerUnsortedCrossing +
+                                        kBytesPerXToggles) * double(c[0]) +
+                           (together ? yz_columns + (kBytesPerSortedCrossing + kBytesPerUnsortedCrossing) * run
+                                     : 0.0);
     const double run_width = std::min(w.x, 2.0 * w.x * run / yz + 1.0);
     const double run_phase = kBytesPerXToggles * double(c[0]) +
                              kBytesPerColumn * (w.z + w.y) * run_width +

@@ -9,6 +9,7 @@
 #include <glm/vec3.hpp>
 
 #include "common/bit_volume.h"
+#include "gpu/grid_space.h"
 
 namespace voxel::gpu {
 
@@ -20,19 +21,41 @@ struct ColumnHit {
   bool front;           // counter-clockwise in (u, v) after snapping: normal along +w (GL front)
 };
 
+// A triangle's corners snapped to the subpixel grid in all three coordinates, and per
+// coordinate the column centers its extent reaches (clamped to the grid; none when first >
+// last): what rasterizing it along any axis starts from, made once when one triangle is
+// rasterized along several.
+struct SnappedTriangle {
+  double p[3][3];              // [corner][coordinate], grid units, as given
+  int64_t s[3][3];             // [corner][coordinate], subpixel units
+  int64_t first[3], last[3];   // per coordinate: the centers [first, last] of its extent
+};
+
+template <typename Vec>
+SnappedTriangle SnapTriangle(const Vec p[3], int subpixel_bits, const glm::uvec3& dims);
+
+// Whether the triangle's snapped box holds a column center of `axis` (if not, it covers none).
+inline bool MayCover(const SnappedTriangle& t, int axis) {
+  const int u = axis == 2 ? 0 : axis + 1, v = axis == 0 ? 2 : axis - 1;
+  return t.first[u] <= t.last[u] && t.first[v] <= t.last[v];
+}
+
 // `p` are the triangle's grid positions in (x, y, z) (float, as GL gets them, or double for
 // the exact mode); in-plane coordinates are snapped to 2^-subpixel_bits; columns are limited
 // to [0, nu) x [0, nv). Calls fn(const ColumnHit&, bool covered) for every covered column, and
 // with covered == false for columns on an edge the fill rule gave away (ties to account).
 template <typename Vec, typename Fn>
 void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn);
+// The same, from the triangle as SnapTriangle made it on the grid's dims.
+template <typename Fn>
+void RasterizeColumns(int axis, const SnappedTriangle& snapped, int subpixel_bits, Fn&& fn);
 
 // The first voxel a crossing toggles, clipped to [lo, hi]: voxel k toggles when its center
 // k + 0.5 lies at or beyond the crossing, so with the fill rule every axis counts a center on a
 // face as [min, max). hi means it toggles none.
 inline uint32_t FirstToggledVoxel(double depth, uint32_t lo, uint32_t hi) {
-  const double first = std::ceil(depth - 0.5);
-  return first <= lo ? lo : (first >= hi ? hi : uint32_t(first));
+  const int64_t first = CeilToInt(depth - 0.5);
+  return first <= int64_t(lo) ? lo : (first >= int64_t(hi) ? hi : uint32_t(first));
 }
 
 // ORs into *ties the voxels whose value hinges on a near-tie of this hit along `axis` (n voxels

@@ -15,31 +15,41 @@ namespace voxel::gpu {
 // exactly by gl_vs_cpu_gl_test). On a square it makes [min, max) of both plane axes inside.
 inline bool EdgeOwnsTies(int64_t dx, int64_t dy) { return dy < 0 || (dy == 0 && dx > 0); }
 
-template <typename Vec, typename Fn>
-void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn) {
+template <typename Vec>
+SnappedTriangle SnapTriangle(const Vec p[3], int subpixel_bits, const glm::uvec3& dims) {
+  const double scale = double(int64_t(1) << subpixel_bits);
+  // Pixel centers (i + 0.5) in subpixel units are one * i + half; an arithmetic shift floors.
+  const int64_t half = int64_t(scale) / 2, one = int64_t(scale);
+  SnappedTriangle t;
+  for (int c = 0; c < 3; ++c)
+    for (int k = 0; k < 3; ++k) t.p[c][k] = double(p[c][k]);
+  for (int k = 0; k < 3; ++k) {
+    for (int c = 0; c < 3; ++c) t.s[c][k] = SnapToSubpixel(t.p[c][k], scale);
+    const int64_t lo = std::min({t.s[0][k], t.s[1][k], t.s[2][k]});
+    const int64_t hi = std::max({t.s[0][k], t.s[1][k], t.s[2][k]});
+    t.first[k] = std::max<int64_t>(0, (lo - half + one - 1) >> subpixel_bits);
+    t.last[k] = std::min<int64_t>(int64_t(dims[k]) - 1, (hi - half) >> subpixel_bits);
+  }
+  return t;
+}
+
+template <typename Fn>
+void RasterizeColumns(int axis, const SnappedTriangle& snapped, int subpixel_bits, Fn&& fn) {
+  // Most triangles of a fine mesh on a coarse grid cover no column center: that is known from
+  // the snapped box, before any of the plane's arithmetic.
+  if (!MayCover(snapped, axis)) return;
   const auto frame = AxisFrame(axis);
   const double scale = double(int64_t(1) << subpixel_bits);
+  const int64_t half = int64_t(scale) / 2, one = int64_t(scale);
+  const int64_t i0 = snapped.first[frame[0]], i1 = snapped.last[frame[0]];
+  const int64_t j0 = snapped.first[frame[1]], j1 = snapped.last[frame[1]];
   int64_t U[3], V[3];
   double W[3];
   for (int c = 0; c < 3; ++c) {
-    U[c] = SnapToSubpixel(double(p[c][frame[0]]), scale);
-    V[c] = SnapToSubpixel(double(p[c][frame[1]]), scale);
-    W[c] = double(p[c][frame[2]]);
+    U[c] = snapped.s[c][frame[0]];
+    V[c] = snapped.s[c][frame[1]];
+    W[c] = snapped.p[c][frame[2]];
   }
-  // Most triangles of a fine mesh on a coarse grid cover no column center: that is known from
-  // the snapped box, before any of the plane's arithmetic.
-  // Pixel centers (i + 0.5) in subpixel units are one * i + half; an arithmetic shift floors.
-  const int64_t half = int64_t(scale) / 2, one = int64_t(scale);
-  auto floor_div = [subpixel_bits](int64_t a) { return a >> subpixel_bits; };
-  auto first_center = [&](int64_t lo) { return std::max<int64_t>(0, floor_div(lo - half + one - 1)); };
-  auto last_center = [&](int64_t hi, uint32_t n) {
-    return std::min<int64_t>(int64_t(n) - 1, floor_div(hi - half));
-  };
-  const int64_t i0 = first_center(std::min({U[0], U[1], U[2]}));
-  const int64_t i1 = last_center(std::max({U[0], U[1], U[2]}), nu);
-  const int64_t j0 = first_center(std::min({V[0], V[1], V[2]}));
-  const int64_t j1 = last_center(std::max({V[0], V[1], V[2]}), nv);
-  if (i0 > i1 || j0 > j1) return;
 
   int64_t area = (U[1] - U[0]) * (V[2] - V[0]) - (V[1] - V[0]) * (U[2] - U[0]);
   if (area == 0) return;  // edge-on: no column crosses it
@@ -53,6 +63,7 @@ void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, 
   // Depth comes from the unsnapped plane, so snapping moves only which columns a triangle
   // covers, never where it crosses them; clamping to the triangle's depth range keeps columns
   // that snapping added near a steep triangle's edge on the triangle.
+  const double(&p)[3][3] = snapped.p;  // plain arrays: a glm vector's [] is a switch
   const glm::dvec3 q0(p[0][frame[0]], p[0][frame[1]], p[0][frame[2]]);
   const glm::dvec3 q1(p[1][frame[0]], p[1][frame[1]], p[1][frame[2]]);
   const glm::dvec3 q2(p[2][frame[0]], p[2][frame[1]], p[2][frame[2]]);
@@ -102,6 +113,15 @@ void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, 
       fn(ColumnHit{uint32_t(i), uint32_t(j), depth, tol, on_edge, front}, true);
     }
   }
+}
+
+template <typename Vec, typename Fn>
+void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn) {
+  const auto frame = AxisFrame(axis);
+  glm::uvec3 dims(1);
+  dims[frame[0]] = nu;
+  dims[frame[1]] = nv;
+  RasterizeColumns(axis, SnapTriangle(p, subpixel_bits, dims), subpixel_bits, fn);
 }
 
 }  // namespace voxel::gpu

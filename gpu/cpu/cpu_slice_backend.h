@@ -58,6 +58,8 @@ class CpuSliceBackend final : public SliceBackend {
   // The Y and Z crossings a sweep holds at once (SweepInput::run_crossings). Tests shrink it to
   // sweep small grids in many runs.
   void set_run_crossings(uint64_t crossings) { run_crossings_ = crossings; }
+  // Whether the sweep rasterizes the three axes in one pass (SweepInput::together). For tests.
+  void set_together(SweepInput::Together together) { together_ = together; }
 
  private:
   uint64_t ScratchBytes() const;  // the pass-by-pass scratch volumes
@@ -72,6 +74,7 @@ class CpuSliceBackend final : public SliceBackend {
   bool sweep_ = true;
   uint64_t last_sweep_bytes_ = 0;
   uint64_t run_crossings_ = SweepInput().run_crossings;
+  SweepInput::Together together_ = SweepInput::Together::kAuto;
   std::unique_ptr<SweepWorkspace> sweep_workspace_ = std::make_unique<SweepWorkspace>();
 };
 

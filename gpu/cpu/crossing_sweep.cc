@@ -8,6 +8,7 @@
 #include <cstring>
 #include <bit>
 #include <mutex>
+#include <type_traits>
 
 #include "common/huge_page_allocator.h"
 #include "gpu/cpu/column_raster.h"
@@ -92,79 +93,178 @@ SlabRange TriangleSlabs(const glm::dvec3 (&p)[3], uint32_t nx) {
   return {uint32_t(begin), uint32_t(end)};
 }
 
-// Rasterizes the triangles `triangles` lists (all when null, `count` of them) along `axis` and
-// sorts the crossings by column. For Y and Z only the columns of `slabs` are kept, keyed from
-// the range's first slab (their keys put a slab's columns together). The token's error, if it
-// stops the rasterization (checked every few thousand triangles).
 // `visit(chunk, t, p)` sees each triangle t (grid positions p) on the thread of its chunk
 // (chunk < in.threads) before it is rasterized: a pass over the triangles that rides along.
 struct NoVisit {
   void operator()(size_t, size_t, const glm::dvec3 (&)[3]) const {}
 };
+
+// The crossings each axis's columns expect (ExpectedColumns), from a few thousand triangles
+// spread evenly (all of a small mesh): what a job will hold, at a small part of a pass's cost.
+std::array<double, 3> SampledCrossings(const SweepInput& in) {
+  const PreparedMesh& mesh = *in.mesh;
+  constexpr size_t kSamples = 4096;
+  const size_t stride = std::max<size_t>(1, mesh.triangles.size() / kSamples);
+  std::array<double, 3> columns{0.0, 0.0, 0.0};
+  for (size_t t = 0; t < mesh.triangles.size(); t += stride) {
+    const glm::uvec3 tri = mesh.triangles[t];
+    const glm::dvec3 p[3] = {(*in.positions)[tri[0]], (*in.positions)[tri[1]], (*in.positions)[tri[2]]};
+    for (int axis = 0; axis < 3; ++axis) columns[axis] += ExpectedColumns(p, axis);
+  }
+  for (double& c : columns) c *= double(stride);
+  return columns;
+}
+
+// One axis of a collection: the slabs whose columns it keeps (Y and Z; X keeps every column),
+// keyed from the range's first slab (their keys put a slab's columns together), and where its
+// crossings go, unsorted, one part per thread.
+struct AxisCollection {
+  int axis = 0;
+  SlabRange slabs;
+  KeyedParts* parts = nullptr;
+  double expected = -1.0;  // crossings to reserve room for, over all threads; < 0: unknown
+};
+
+// Rasterizes the triangles `triangles` lists (all when null, `count` of them) along each axis of
+// `axes`, each triangle snapped once for all of them. With yz_budget > 0, Y and Z stop being
+// collected once the threads hold more than that many of their crossings (give or take a few
+// thousand and a triangle's worth each): *over_budget is then set, and their parts are incomplete (X is
+// always whole). The token's error, if it stops the rasterization (checked every few thousand
+// triangles).
 template <typename Visit = NoVisit>
-Status CollectCrossings(const SweepInput& in, const JobTables& tables, int axis, bool split_open,
-                        const uint32_t* triangles, size_t count, SlabRange slabs,
-                        const CancelToken& cancel, KeyedParts* parts, AxisCrossings* out,
-                        Visit&& visit = Visit()) {
+Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool split_open,
+                          const uint32_t* triangles, size_t count,
+                          const std::vector<AxisCollection>& axes, uint64_t yz_budget,
+                          bool* over_budget, const CancelToken& cancel, Visit&& visit = Visit()) {
   const PreparedMesh& mesh = *in.mesh;
   const PassPlan& plan = *in.plan;
-  const auto frame = AxisFrame(axis);
   const glm::uvec3 dims = in.grid.dims;
-  const uint32_t nu = dims[frame[0]], nv = dims[frame[1]], n = dims[frame[2]];
-  const uint32_t width = slabs.x_end - slabs.x_begin;
-  const size_t columns = axis == 0 ? size_t(nu) * nv : size_t(axis == 1 ? nu : nv) * width;
-  const uint32_t key_base = axis == 0 ? 0 : ColumnKey(axis, axis == 1 ? 0 : slabs.x_begin,
-                                                        axis == 1 ? slabs.x_begin : 0, nu, nv);
+  struct AxisSetup {
+    int axis;
+    std::array<int, 3> frame;
+    uint32_t nu, nv, n, key_base;
+    SlabRange slabs;
+    KeyedParts* parts;
+  };
+  std::vector<AxisSetup> setups;
+  for (const AxisCollection& a : axes) {
+    const auto frame = AxisFrame(a.axis);
+    const uint32_t nu = dims[frame[0]], nv = dims[frame[1]];
+    const uint32_t key_base = a.axis == 0 ? 0
+                                          : ColumnKey(a.axis, a.axis == 1 ? 0 : a.slabs.x_begin,
+                                                      a.axis == 1 ? a.slabs.x_begin : 0, nu, nv);
+    setups.push_back({a.axis, frame, nu, nv, dims[frame[2]], key_base, a.slabs, a.parts});
+    a.parts->resize(std::max(1u, in.threads));
+    for (auto& part : *a.parts) part.clear();
+  }
   const std::vector<glm::dvec3>& positions = *in.positions;
   BitVolume* ties = in.tie_sink;
-
-  parts->resize(std::max(1u, in.threads));
-  for (auto& part : *parts) part.clear();
-  std::atomic<bool> stopped{false};
+  std::atomic<bool> stopped{false}, over{false};
+  std::atomic<uint64_t> yz_total{0};  // the threads' Y and Z crossings, as last reported
   ParallelForChunks(count, in.threads, 1024, [&](size_t chunk, size_t b, size_t e) {
-    BigVector<KeyedCrossing>& part = (*parts)[chunk];
+    // The thread's parts are taken onto its stack for the loop: the threads' vectors lie side by
+    // side, and pushing through them would share their cache lines between the threads.
+    std::array<BigVector<KeyedCrossing>, 3> parts;
+    for (size_t a = 0; a < setups.size(); ++a) parts[a].swap((*setups[a].parts)[chunk]);
+    bool yz = true;  // this thread still collects Y and Z
+    uint64_t yz_reported = 0;
+    auto yz_held = [&] {
+      uint64_t held = 0;
+      for (size_t a = 0; a < setups.size(); ++a)
+        if (setups[a].axis != 0) held += parts[a].size();
+      return held;
+    };
+    auto give_back = [&] {
+      for (size_t a = 0; a < setups.size(); ++a) parts[a].swap((*setups[a].parts)[chunk]);
+    };
+    // A cold part would grow by doubling, first-touching about twice what it ends with (page
+    // faults are most of a cold job here): it gets the room its axis expects, or what the chunk's
+    // first triangles (an eighth of a small chunk) predict once they are in.
+    const double share = double(e - b) / double(std::max<size_t>(1, count));
+    for (size_t a = 0; a < setups.size(); ++a)
+      if (axes[a].expected >= 0.0) {
+        // Y and Z never hold more than the budget.
+        const double expected = axes[a].axis == 0 || yz_budget == 0
+                                    ? axes[a].expected
+                                    : std::min(axes[a].expected, double(yz_budget));
+        const size_t room = size_t(expected * share * 1.25) + 1024;
+        if (parts[a].capacity() < room) parts[a].reserve(room);
+      }
+    const size_t probe = std::min<size_t>(4095, (e - b) / 8);
     for (size_t index = b; index < e; ++index) {
-      if (((index - b) & 4095) == 4095) {
-        if (stopped.load(std::memory_order_relaxed) || !cancel.Check().ok()) {
-          stopped = true;
-          return;
+      if (index - b == probe)
+        for (size_t a = 0; a < setups.size(); ++a) {
+          if (axes[a].expected >= 0.0) continue;
+          const size_t predicted = parts[a].size() * (e - b) / (probe + 1) * 5 / 4 + 1024;
+          if (parts[a].capacity() < predicted) parts[a].reserve(predicted);
         }
-        // A cold part would grow by doubling, first-touching about twice what it ends with
-        // (page faults are most of a cold job here): reserve what the chunk's first triangles
-        // predict instead, once.
-        if (index - b == 4095) {
-          const size_t predicted = part.size() * (e - b) / 4096 * 5 / 4 + 1024;
-          if (part.capacity() < predicted) part.reserve(predicted);
-        }
+      if (((index - b) & 4095) == 4095 &&
+          (stopped.load(std::memory_order_relaxed) || !cancel.Check().ok())) {
+        stopped = true;
+        give_back();
+        return;
       }
       const size_t t = triangles != nullptr ? triangles[index] : index;
       const uint32_t g = tables.group_of_triangle[t];
       const Pass& pass = plan.passes[tables.pass_of_group[g]];
       const VoxelBox& box = plan.boxes[g];
-      const uint32_t lo = pass.open ? 0 : box.lo[frame[2]];
-      const uint32_t hi = pass.open ? n : box.hi[frame[2]];
       const bool keep_all = pass.open && split_open;  // totals count every crossing
       const glm::uvec3 tri = mesh.triangles[t];
       const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
       visit(chunk, t, p);
-      RasterizeColumns(axis, p, in.subpixel_bits, nu, nv, [&](const ColumnHit& hit, bool covered) {
-        if (axis != 0) {
-          const uint32_t x = HitX(axis, hit);
-          if (x < slabs.x_begin || x >= slabs.x_end) return;  // another range's column
+      const SnappedTriangle snapped = SnapTriangle(p, in.subpixel_bits, dims);
+      bool yz_reached = false;  // the triangle's box holds Y or Z columns
+      for (size_t a = 0; a < setups.size(); ++a) {
+        const AxisSetup& s = setups[a];
+        if ((s.axis != 0 && !yz) || !MayCover(snapped, s.axis)) continue;
+        yz_reached |= s.axis != 0;
+        const uint32_t lo = pass.open ? 0 : box.lo[s.frame[2]];
+        const uint32_t hi = pass.open ? s.n : box.hi[s.frame[2]];
+        BigVector<KeyedCrossing>& part = parts[a];
+        const int axis = s.axis;
+        RasterizeColumns(axis, snapped, in.subpixel_bits, [&](const ColumnHit& hit, bool covered) {
+          if (axis != 0) {
+            const uint32_t x = HitX(axis, hit);
+            if (x < s.slabs.x_begin || x >= s.slabs.x_end) return;  // another range's column
+          }
+          if (ties != nullptr) MarkNearTies(axis, hit, covered, s.n, ties);
+          if (!covered) return;
+          const uint32_t k0 = FirstToggledVoxel(hit.depth, lo, hi);
+          if (k0 >= hi && !keep_all) return;
+          part.push_back({ColumnKey(axis, hit.i, hit.j, s.nu, s.nv) - s.key_base,
+                          Crossing{k0, g << 1 | uint32_t(hit.front)}});
+        });
+      }
+      // The thread reports what it holds when that grew by a few thousand crossings; past the
+      // budget, or once another thread found it passed, it stops collecting Y and Z.
+      constexpr uint64_t kReportCrossings = 4096;
+      const uint64_t held = yz_budget > 0 && yz && yz_reached ? yz_held() : 0;
+      if (held >= yz_reported + kReportCrossings) {
+        const uint64_t total = yz_total.fetch_add(held - yz_reported) + held - yz_reported;
+        yz_reported = held;
+        if (total > yz_budget || over.load(std::memory_order_relaxed)) {
+          yz = false;
+          over = true;
         }
-        if (ties != nullptr) MarkNearTies(axis, hit, covered, n, ties);
-        if (!covered) return;
-        const uint32_t k0 = FirstToggledVoxel(hit.depth, lo, hi);
-        if (k0 >= hi && !keep_all) return;
-        part.push_back({ColumnKey(axis, hit.i, hit.j, nu, nv) - key_base,
-                        Crossing{k0, g << 1 | uint32_t(hit.front)}});
-      });
+      }
     }
+    give_back();
   });
+  if (over_budget != nullptr) *over_budget = over;
   if (stopped) return cancel.Check();
+  return Status::Ok();
+}
+
+// Sorts one axis's collected crossings by column into *out.
+void SortByColumn(const SweepInput& in, const AxisCollection& a, AxisCrossings* out) {
+  const glm::uvec3 dims = in.grid.dims;
+  const auto frame = AxisFrame(a.axis);
+  const uint32_t nu = dims[frame[0]], nv = dims[frame[1]];
+  const uint32_t width = a.slabs.x_end - a.slabs.x_begin;
+  const size_t columns = a.axis == 0 ? size_t(nu) * nv : size_t(a.axis == 1 ? nu : nv) * width;
   out->offsets.assign(columns + 1, 0);
   size_t total = 0;
-  for (const auto& part : *parts) {
+  for (const auto& part : *a.parts) {
     total += part.size();
     for (const KeyedCrossing& k : part) ++out->offsets[k.key + 1];
   }
@@ -172,10 +272,22 @@ Status CollectCrossings(const SweepInput& in, const JobTables& tables, int axis,
   out->crossings.clear();  // not copied when it grows: every element is written below
   out->crossings.resize(total);
   // offsets[c] walks from c's start to its end, which is c + 1's start; then shift back.
-  for (const auto& part : *parts)
+  for (const auto& part : *a.parts)
     for (const KeyedCrossing& k : part) out->crossings[out->offsets[k.key]++] = k.crossing;
   for (size_t c = columns; c > 0; --c) out->offsets[c] = out->offsets[c - 1];
   out->offsets[0] = 0;
+}
+
+// One axis's crossings of `slabs` (X: every column), sorted by column, through `parts`.
+template <typename Visit = NoVisit>
+Status CollectCrossings(const SweepInput& in, const JobTables& tables, int axis, bool split_open,
+                        const uint32_t* triangles, size_t count, SlabRange slabs,
+                        const CancelToken& cancel, KeyedParts* parts, AxisCrossings* out,
+                        Visit&& visit = Visit()) {
+  const std::vector<AxisCollection> axes{{axis, slabs, parts}};
+  RETURN_IF_ERROR(RasterizeCrossings(in, tables, split_open, triangles, count, axes, 0, nullptr,
+                                     cancel, visit));
+  SortByColumn(in, axes[0], out);
   return Status::Ok();
 }
 
@@ -185,10 +297,8 @@ Status CollectCrossings(const SweepInput& in, const JobTables& tables, int axis,
 // ride along another pass over the triangles); then Runs cuts them.
 class SlabPlanner {
  public:
-  // Without `planning` it plans nothing: one run, and no spans are held.
-  SlabPlanner(const SweepInput& in, bool planning)
-      : nx_(in.grid.dims.x), parts_(std::max(1u, in.threads)),
-        spans(planning ? in.mesh->triangles.size() : 0) {}
+  explicit SlabPlanner(const SweepInput& in)
+      : nx_(in.grid.dims.x), parts_(std::max(1u, in.threads)), spans(in.mesh->triangles.size()) {}
 
   void Add(size_t chunk, size_t t, const glm::dvec3 (&p)[3]) {
     std::vector<double>& part = parts_[chunk];
@@ -414,7 +524,8 @@ struct XToggles {
 
 struct SweepWorkspace::Buffers {
   std::array<AxisCrossings, 3> axes;
-  KeyedParts keyed_parts;  // one axis's at a time
+  // Per axis when the three are collected together; otherwise [0] holds one axis's at a time.
+  std::array<KeyedParts, 3> keyed_parts;
   XToggles x_toggles;
   std::vector<uint64_t> x_leak;
   uint64_t peak = 0;  // the most the buffers held during the last job
@@ -442,7 +553,8 @@ uint64_t SweepWorkspace::Buffers::Bytes() const {
   uint64_t total = CapacityBytes(x_leak) + CapacityBytes(x_toggles.offsets) +
                    CapacityBytes(x_toggles.toggles);
   for (const auto& part : x_toggles.parts) total += CapacityBytes(part);
-  for (const auto& part : keyed_parts) total += CapacityBytes(part);
+  for (const KeyedParts& parts : keyed_parts)
+    for (const auto& part : parts) total += CapacityBytes(part);
   for (const AxisCrossings& axis : axes)
     total += CapacityBytes(axis.offsets) + CapacityBytes(axis.crossings);
   return total;
@@ -490,7 +602,9 @@ void ResolveXColumns(const SweepInput& in, const JobTables& tables, bool split_o
   // Chunks of whole z rows, so that no two threads write one word of x_leak.
   ParallelForChunks(d.z, in.threads, 16, [&](size_t chunk, size_t zb, size_t ze) {
     ColumnResolver resolver(*in.plan, tables, 0, d.x, split_open);
-    auto& part = parts[chunk];
+    // On the thread's stack while it grows (the threads' vectors share cache lines).
+    std::remove_reference_t<decltype(parts[chunk])> part;
+    part.swap(parts[chunk]);
     // At most two toggles a crossing (its own and its group's box end): reserved, not grown.
     part.reserve(2 * size_t(x_axis.offsets[ze * d.y] - x_axis.offsets[zb * d.y]) + 1024);
     for (uint32_t z = uint32_t(zb); z < ze; ++z)
@@ -502,6 +616,7 @@ void ResolveXColumns(const SweepInput& in, const JobTables& tables, bool split_o
             [&](uint32_t k, uint8_t mask) { part.push_back({k, {key, mask}}); });
         if (leaks) buffers->x_leak[size_t(z) * rw + (y >> 6)] |= uint64_t(1) << (y & 63);
       }
+    part.swap(parts[chunk]);
   });
   buffers->NotePeak();
   if (release) {
@@ -641,33 +756,69 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   const JobTables tables = MakeJobTables(*in.mesh, plan);
 
   // Y and Z crossings are collected a run of slabs at a time, so that a huge grid holds only a
-  // run's; the X columns run through every slab and are collected whole, first. The runs are
-  // planned during the X collection's pass over the triangles (on a small job a pass of its
-  // own was a tenth of the time), or in a pass of their own when X is not drawn.
+  // run's; the X columns run through every slab and are collected whole, first. On a job whose
+  // Y and Z crossings fit one run the three axes are collected in one pass over the triangles
+  // (each triangle is fetched and snapped once: most of a small job's collection); a job that
+  // turns out larger drops its Y and Z parts and plans its runs. The runs are planned during
+  // the X collection's pass when the axes go apart (on a small job a pass of its own was a tenth
+  // of the time), or in a pass of their own.
   const bool plan_runs = spec.axes[1] || spec.axes[2];
-  SlabPlanner planner(in, plan_runs);
-  if (plan_runs && !spec.axes[0]) {
+  // Not with the winding vote: it narrows the runs.
+  const bool may_be_together =
+      spec.axes[0] && plan_runs && !winding && in.together != SweepInput::Together::kNever;
+  const std::array<double, 3> expected =
+      may_be_together ? SampledCrossings(in) : std::array<double, 3>{-1.0, -1.0, -1.0};
+  const bool together = may_be_together && (in.together == SweepInput::Together::kAlways ||
+                                            in.run_crossings == 0 ||
+                                            expected[1] + expected[2] <= 0.85 * double(in.run_crossings));
+  std::unique_ptr<SlabPlanner> planner;
+  auto plan_on_its_own = [&] {
+    planner = std::make_unique<SlabPlanner>(in);
     ParallelForChunks(in.mesh->triangles.size(), in.threads, 4096, [&](size_t chunk, size_t b, size_t e) {
       for (size_t t = b; t < e; ++t) {
         const glm::uvec3 tri = in.mesh->triangles[t];
         const glm::dvec3 p[3] = {(*in.positions)[tri[0]], (*in.positions)[tri[1]], (*in.positions)[tri[2]]};
-        planner.Add(chunk, t, p);
+        planner->Add(chunk, t, p);
       }
     });
-  }
+  };
   std::array<AxisCrossings, 3>& axes = buffers.axes;
-  if (spec.axes[0]) {
+  std::array<KeyedParts, 3>& keyed_parts = buffers.keyed_parts;
+  bool yz_collected = false;  // keyed_parts[1] and [2] hold the whole range's Y and Z crossings
+  if (together) {
     RETURN_IF_ERROR(cancel.Check());
+    std::vector<AxisCollection> collect{{0, {0, d.x}, &keyed_parts[0], expected[0]}};
+    for (int axis = 1; axis < 3; ++axis)
+      if (spec.axes[axis]) collect.push_back({axis, range, &keyed_parts[axis], expected[axis]});
+    bool over_budget = false;
+    RETURN_IF_ERROR(RasterizeCrossings(in, tables, split_open, nullptr, in.mesh->triangles.size(),
+                                       collect, in.run_crossings, &over_budget, cancel));
+    buffers.NotePeak();
+    SortByColumn(in, collect[0], &axes[0]);
+    buffers.NotePeak();
+    if (over_budget) {
+      for (int axis = 1; axis < 3; ++axis)
+        for (auto& part : keyed_parts[axis]) Release(&part);
+      plan_on_its_own();
+    } else {
+      yz_collected = true;
+    }
+  } else if (spec.axes[0]) {
+    RETURN_IF_ERROR(cancel.Check());
+    if (plan_runs) planner = std::make_unique<SlabPlanner>(in);
     auto plan_along = [&](size_t chunk, size_t t, const glm::dvec3 (&p)[3]) {
-      if (plan_runs) planner.Add(chunk, t, p);
+      if (planner) planner->Add(chunk, t, p);
     };
     RETURN_IF_ERROR(CollectCrossings(in, tables, 0, split_open, nullptr, in.mesh->triangles.size(),
-                                     {0, d.x}, cancel, &buffers.keyed_parts, &axes[0], plan_along));
+                                     {0, d.x}, cancel, &keyed_parts[0], &axes[0], plan_along));
     buffers.NotePeak();
+  } else if (plan_runs) {
+    plan_on_its_own();
   }
-  const std::vector<SlabRange>& spans = planner.spans;
+  static const std::vector<SlabRange> kNoSpans;
+  const std::vector<SlabRange>& spans = planner ? planner->spans : kNoSpans;
   std::vector<SlabRange> runs{range};
-  if (plan_runs) runs = planner.Runs(range, in.run_crossings);
+  if (planner) runs = planner->Runs(range, in.run_crossings);
   const size_t rw_words = (size_t(d.y) + 63) / 64;
   uint32_t cell = 1;
   if (winding) {
@@ -689,7 +840,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   x_toggles.toggles.clear();
   if (spec.axes[0]) {
     if (release)
-      for (auto& part : buffers.keyed_parts) Release(&part);
+      for (auto& part : keyed_parts[0]) Release(&part);
     RETURN_IF_ERROR(cancel.Check());
     ResolveXColumns(in, tables, split_open, release, &buffers);
     // Only the winding refinement reads the X crossings after their toggles: otherwise Y takes
@@ -886,9 +1037,13 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     for (int axis = 1; axis < 3; ++axis) {
       if (!spec.axes[axis]) continue;
       RETURN_IF_ERROR(cancel.Check());
-      RETURN_IF_ERROR(CollectCrossings(in, tables, axis, split_open, triangles, count,
-                                       axis == 1 ? y_slabs : run, cancel, &buffers.keyed_parts,
-                                       &axes[axis]));
+      if (yz_collected) {
+        SortByColumn(in, {axis, run, &keyed_parts[axis]}, &axes[axis]);
+      } else {
+        RETURN_IF_ERROR(CollectCrossings(in, tables, axis, split_open, triangles, count,
+                                         axis == 1 ? y_slabs : run, cancel, &keyed_parts[0],
+                                         &axes[axis]));
+      }
       buffers.NotePeak();
     }
     collect_ms += MsSince(collect_start);

@@ -56,6 +56,11 @@ struct SweepInput {
   // The Y and Z crossings held at once, about: slabs are swept in runs whose crossings fit, so
   // that memory stays bounded on huge grids (the X crossings are held whole). 0: one run.
   uint64_t run_crossings = kSweepRunCrossings;
+  // Whether the three axes are rasterized in one pass over the triangles: kAuto when a sample of
+  // the triangles says their Y and Z crossings fit one run. A job that turns out not to fit
+  // drops its Y and Z crossings and goes on in runs; tests force both ways.
+  enum class Together { kAuto, kAlways, kNever };
+  Together together = Together::kAuto;
   WindingRefineOptions winding_options;  // SweepSpec::winding
 };
 

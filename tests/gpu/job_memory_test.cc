@@ -39,12 +39,22 @@ TEST(JobMemoryTest, SweepEstimateBoundsWhatTheSweepAllocatesWithin2AndAHalfTimes
       grid_options.resolution = resolution;
       StatusOr<Grid> grid = FitGrid(TriangleBounds(c.mesh), grid_options);
       ASSERT_TRUE(grid.ok());
-      // The default runs of slabs (one at these sizes) and many short runs (as huge grids are).
-      for (const auto [threads, runs] : {std::pair{1u, kSweepRunCrossings}, std::pair{2u, kSweepRunCrossings},
-                                         std::pair{2u, uint64_t(20000)}}) {
+      // The default runs of slabs (one at these sizes), many short runs (as huge grids are), and
+      // the three axes collected together until they pass the budget of such runs.
+      struct Setting {
+        unsigned threads;
+        uint64_t runs;
+        SweepInput::Together together;
+      };
+      for (const auto [threads, runs, together] :
+           {Setting{1u, kSweepRunCrossings, SweepInput::Together::kAuto},
+            Setting{2u, kSweepRunCrossings, SweepInput::Together::kAuto},
+            Setting{2u, 20000, SweepInput::Together::kAuto},
+            Setting{2u, 20000, SweepInput::Together::kAlways}}) {
         auto backend = std::make_unique<CpuSliceBackend>(threads);
         CpuSliceBackend* cpu = backend.get();
         cpu->set_run_crossings(runs);
+        cpu->set_together(together);
         Voxelizer voxelizer(std::move(backend));
         CancelToken never;
         StatusOr<VoxelizeStats> stats = voxelizer.VoxelizeSlabs(
@@ -56,7 +66,8 @@ TEST(JobMemoryTest, SweepEstimateBoundsWhatTheSweepAllocatesWithin2AndAHalfTimes
             EstimateEngineBytes(c.mesh, grid.value(), VoxelizeOptions(), {true, threads, runs});
         SCOPED_TRACE(std::string(c.name) + " at " + std::to_string(resolution) + ", " +
                      std::to_string(threads) + " threads, runs of " + std::to_string(runs) +
-                     " crossings: allocated " + std::to_string(allocated) +
+                     " crossings" + (together == SweepInput::Together::kAlways ? ", together" : "") +
+                     ": allocated " + std::to_string(allocated) +
                      " B, estimated " + std::to_string(estimate) + " B");
         EXPECT_GT(allocated, 0u);
         EXPECT_GE(estimate, allocated);

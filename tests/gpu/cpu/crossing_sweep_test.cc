@@ -55,10 +55,12 @@ std::vector<Variant> Variants() {
 // run_crossings: SweepInput's; a few hundred makes even a small grid a sweep of many runs.
 BitVolume RunJob(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options, bool sweep,
               CpuPrecision precision, VoxelizeStats* stats = nullptr,
-              uint64_t run_crossings = SweepInput().run_crossings) {
+              uint64_t run_crossings = SweepInput().run_crossings,
+              SweepInput::Together together = SweepInput::Together::kAuto) {
   auto backend = std::make_unique<CpuSliceBackend>(2, precision);
   backend->set_sweep(sweep);
   backend->set_run_crossings(run_crossings);
+  backend->set_together(together);
   Voxelizer voxelizer(std::move(backend));
   StatusOr<VoxelizeResult> result = voxelizer.Voxelize(mesh, grid, options, CancelToken());
   EXPECT_TRUE(result.ok()) << result.status().ToString();
@@ -86,6 +88,16 @@ int ExpectSameVoxels(const std::string& name, const Mesh& mesh, const Grid& grid
         // Swept in runs of slabs (as huge grids are): the same voxels.
         const BitVolume in_runs = RunJob(mesh, grid, v.options, true, precision, nullptr, 300);
         EXPECT_EQ(in_runs, swept) << name << ", " << v.name << ", in runs of slabs";
+        // The axes apart on one run, and together on a budget they pass (they give up Y and Z
+        // part way and go on in runs).
+        EXPECT_EQ(RunJob(mesh, grid, v.options, true, precision, nullptr, SweepInput().run_crossings,
+                         SweepInput::Together::kNever),
+                  swept)
+            << name << ", " << v.name << ", the axes apart";
+        EXPECT_EQ(RunJob(mesh, grid, v.options, true, precision, nullptr, 300,
+                         SweepInput::Together::kAlways),
+                  swept)
+            << name << ", " << v.name << ", together past the budget";
       }
       ++compared;
     }
@@ -212,12 +224,14 @@ TEST(CrossingSweepTest, SlabsInOrderAreTheVolume) {
   grid_options.cubic = true;  // a window inside the grid: empty slabs before and after it
   StatusOr<Grid> grid = FitGrid(TriangleBounds(*mesh), grid_options);
   ASSERT_TRUE(grid.ok());
-  for (const int path : {0, 1, 2})  // sweep, sweep in runs of slabs, pass by pass
+  // Sweep, sweep in runs of slabs, pass by pass, sweep together past the budget.
+  for (const int path : {0, 1, 2, 3})
     for (const Variant& v : Variants()) {
-      const bool sweep = path < 2;
+      const bool sweep = path != 2;
       auto backend = std::make_unique<CpuSliceBackend>(2);
       backend->set_sweep(sweep);
-      if (path == 1) backend->set_run_crossings(200);
+      if (path == 1 || path == 3) backend->set_run_crossings(200);
+      if (path == 3) backend->set_together(SweepInput::Together::kAlways);
       Voxelizer voxelizer(std::move(backend));
       StatusOr<VoxelizeResult> whole = voxelizer.Voxelize(*mesh, *grid, v.options, CancelToken());
       ASSERT_TRUE(whole.ok());
@@ -238,7 +252,7 @@ TEST(CrossingSweepTest, SlabsInOrderAreTheVolume) {
 }
 
 // A range of x slabs (a part of a split job) is those slabs of the whole job, on every path
-// (sweep, sweep in runs, pass by pass) and variant; ranges start before, in and after the
+// (sweep, sweep in runs, pass by pass, together past the budget) and variant; ranges start before, in and after the
 // mesh's window of a padded grid.
 TEST(CrossingSweepTest, ARangeOfSlabsIsThoseSlabsOfTheWholeJob) {
   StatusOr<Mesh> mesh = io::LoadMesh(std::string(VOXEL_TEST_DATA) + "/test_nm.obj");
@@ -253,12 +267,13 @@ TEST(CrossingSweepTest, ARangeOfSlabsIsThoseSlabsOfTheWholeJob) {
   ASSERT_GT(box.lo.x, 2u) << "the ranges below need empty slabs before the mesh";
   const std::pair<uint32_t, uint32_t> ranges[] = {
       {0, nx}, {0, 1}, {box.lo.x + 3, box.lo.x + 11}, {nx / 2, nx}, {nx - 1, nx}, {1, box.lo.x}};
-  for (const int path : {0, 1, 2})
+  for (const int path : {0, 1, 2, 3})  // as SlabsInOrderAreTheVolume
     for (const Variant& v : Variants()) {
       auto make = [&] {
         auto backend = std::make_unique<CpuSliceBackend>(2);
-        backend->set_sweep(path < 2);
-        if (path == 1) backend->set_run_crossings(200);
+        backend->set_sweep(path != 2);
+        if (path == 1 || path == 3) backend->set_run_crossings(200);
+        if (path == 3) backend->set_together(SweepInput::Together::kAlways);
         return std::make_unique<Voxelizer>(std::move(backend));
       };
       StatusOr<VoxelizeResult> whole = make()->Voxelize(*mesh, *grid, v.options, CancelToken());
