@@ -9,6 +9,8 @@
 
 #include <glm/geometric.hpp>
 
+#include "gpu/grid_space.h"
+
 namespace voxel::gpu {
 namespace {
 
@@ -204,6 +206,7 @@ class SegmentHash {
     const double mean = segments.empty() ? 0.0 : total_length / segments.size();
     cell_ = std::max({tolerance * 2.0, mean, extent / double(1 << 20)});
     if (!(cell_ > 0.0)) cell_ = 1.0;
+    inv_cell_ = 1.0 / cell_;
 
     // Each segment is listed once in each of its cells, in segment order. Cells are numbered
     // on first sight through an open-addressing table, then listed by a counting sort.
@@ -217,7 +220,7 @@ class SegmentHash {
       const auto& [a, b] = segments[s];
       // Long segments are cut into pieces no longer than a cell so that a diagonal one does
       // not claim the whole cube of cells around it.
-      const int pieces = std::max(1, int(std::ceil(glm::length(b - a) / cell_)));
+      const int pieces = std::max(1, int(std::ceil(glm::length(b - a) * inv_cell_)));
       for (int k = 0; k < pieces; ++k) {
         const glm::dvec3 p0 = a + (b - a) * (double(k) / pieces);
         const glm::dvec3 p1 = a + (b - a) * (double(k + 1) / pieces);
@@ -284,8 +287,10 @@ class SegmentHash {
 
   // Everything hashed or queried lies inside the dilated box, so the clamp only guards the key.
   glm::ivec3 CellOf(const glm::dvec3& p) const {
-    return glm::ivec3(glm::clamp(glm::floor((p - origin_) / cell_), glm::dvec3(0.0),
-                                 glm::dvec3(kMaxCell)));
+    // Any monotone map will do, as long as listing and lookup share it: a multiplication and
+    // an inline floor (this runs twice per segment piece and once per query).
+    const glm::dvec3 c = glm::clamp((p - origin_) * inv_cell_, glm::dvec3(0.0), glm::dvec3(kMaxCell));
+    return glm::ivec3(int(FloorToInt(c.x)), int(FloorToInt(c.y)), int(FloorToInt(c.z)));
   }
   static uint64_t Key(const glm::ivec3& c) {
     return uint64_t(c.x) << 42 | uint64_t(c.y) << 21 | uint64_t(c.z);
@@ -299,6 +304,7 @@ class SegmentHash {
 
   glm::dvec3 origin_{0.0};
   double cell_ = 1.0;
+  double inv_cell_ = 1.0;
   int bits_ = 4;
   std::vector<uint64_t> cell_keys_;    // distinct cells, in order of first sight
   std::vector<uint32_t> cell_begin_;   // cell -> first entry; one more at the end
