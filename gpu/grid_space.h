@@ -40,7 +40,7 @@ inline int64_t SnapToSubpixel(double x, double scale) { return FloorToInt(x * sc
 
 // Along axis a the projection plane is (u, v) and the depth is w: a cyclic permutation, so
 // X -> (y, z, x), Y -> (z, x, y), Z -> (x, y, z).
-inline std::array<int, 3> AxisFrame(int axis) {
+constexpr std::array<int, 3> AxisFrame(int axis) {
   return {(axis + 1) % 3, (axis + 2) % 3, axis};
 }
 

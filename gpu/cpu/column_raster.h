@@ -35,7 +35,7 @@ template <typename Vec>
 SnappedTriangle SnapTriangle(const Vec p[3], int subpixel_bits, const glm::uvec3& dims);
 
 // Whether the triangle's snapped box holds a column center of `axis` (if not, it covers none).
-inline bool MayCover(const SnappedTriangle& t, int axis) {
+constexpr bool MayCover(const SnappedTriangle& t, int axis) {
   const int u = axis == 2 ? 0 : axis + 1, v = axis == 0 ? 2 : axis - 1;
   return t.first[u] <= t.last[u] && t.first[v] <= t.last[v];
 }
@@ -46,9 +46,12 @@ inline bool MayCover(const SnappedTriangle& t, int axis) {
 // with covered == false for columns on an edge the fill rule gave away (ties to account).
 template <typename Vec, typename Fn>
 void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn);
-// The same, from the triangle as SnapTriangle made it on the grid's dims.
+// The same, from the triangle as SnapTriangle made it on the grid's dims; with the axis known at
+// compile time (its frame is then constants: a loop over many triangles per axis wants that).
 template <typename Fn>
 void RasterizeColumns(int axis, const SnappedTriangle& snapped, int subpixel_bits, Fn&& fn);
+template <int kAxis, typename Fn>
+void RasterizeColumnsAlong(const SnappedTriangle& snapped, int subpixel_bits, Fn&& fn);
 
 // The first voxel a crossing toggles, clipped to [lo, hi]: voxel k toggles when its center
 // k + 0.5 lies at or beyond the crossing, so with the fill rule every axis counts a center on a

@@ -33,12 +33,12 @@ SnappedTriangle SnapTriangle(const Vec p[3], int subpixel_bits, const glm::uvec3
   return t;
 }
 
-template <typename Fn>
-void RasterizeColumns(int axis, const SnappedTriangle& snapped, int subpixel_bits, Fn&& fn) {
+template <int kAxis, typename Fn>
+void RasterizeColumnsAlong(const SnappedTriangle& snapped, int subpixel_bits, Fn&& fn) {
   // Most triangles of a fine mesh on a coarse grid cover no column center: that is known from
   // the snapped box, before any of the plane's arithmetic.
-  if (!MayCover(snapped, axis)) return;
-  const auto frame = AxisFrame(axis);
+  if (!MayCover(snapped, kAxis)) return;
+  constexpr auto frame = AxisFrame(kAxis);
   const double scale = double(int64_t(1) << subpixel_bits);
   const int64_t half = int64_t(scale) / 2, one = int64_t(scale);
   const int64_t i0 = snapped.first[frame[0]], i1 = snapped.last[frame[0]];
@@ -112,6 +112,15 @@ void RasterizeColumns(int axis, const SnappedTriangle& snapped, int subpixel_bit
       const double tol = slope_tolerance + std::abs(depth) * 0x1p-21;
       fn(ColumnHit{uint32_t(i), uint32_t(j), depth, tol, on_edge, front}, true);
     }
+  }
+}
+
+template <typename Fn>
+void RasterizeColumns(int axis, const SnappedTriangle& snapped, int subpixel_bits, Fn&& fn) {
+  switch (axis) {
+    case 0: RasterizeColumnsAlong<0>(snapped, subpixel_bits, fn); break;
+    case 1: RasterizeColumnsAlong<1>(snapped, subpixel_bits, fn); break;
+    default: RasterizeColumnsAlong<2>(snapped, subpixel_bits, fn); break;
   }
 }
 

@@ -141,7 +141,6 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
   const glm::uvec3 dims = in.grid.dims;
   struct AxisSetup {
     int axis;
-    std::array<int, 3> frame;
     uint32_t nu, nv, n, key_base;
     SlabRange slabs;
     KeyedParts* parts;
@@ -153,7 +152,7 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
     const uint32_t key_base = a.axis == 0 ? 0
                                           : ColumnKey(a.axis, a.axis == 1 ? 0 : a.slabs.x_begin,
                                                       a.axis == 1 ? a.slabs.x_begin : 0, nu, nv);
-    setups.push_back({a.axis, frame, nu, nv, dims[frame[2]], key_base, a.slabs, a.parts});
+    setups.push_back({a.axis, nu, nv, dims[frame[2]], key_base, a.slabs, a.parts});
     a.parts->resize(std::max(1u, in.threads));
     for (auto& part : *a.parts) part.clear();
   }
@@ -214,15 +213,12 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
       visit(chunk, t, p);
       const SnappedTriangle snapped = SnapTriangle(p, in.subpixel_bits, dims);
       bool yz_reached = false;  // the triangle's box holds Y or Z columns
-      for (size_t a = 0; a < setups.size(); ++a) {
-        const AxisSetup& s = setups[a];
-        if ((s.axis != 0 && !yz) || !MayCover(snapped, s.axis)) continue;
-        yz_reached |= s.axis != 0;
-        const uint32_t lo = pass.open ? 0 : box.lo[s.frame[2]];
-        const uint32_t hi = pass.open ? s.n : box.hi[s.frame[2]];
-        BigVector<KeyedCrossing>& part = parts[a];
-        const int axis = s.axis;
-        RasterizeColumns(axis, snapped, in.subpixel_bits, [&](const ColumnHit& hit, bool covered) {
+      // One axis, known at compile time.
+      auto rasterize = [&](auto along, const AxisSetup& s, BigVector<KeyedCrossing>& part) {
+        constexpr int axis = decltype(along)::value;
+        const uint32_t lo = pass.open ? 0 : box.lo[AxisFrame(axis)[2]];
+        const uint32_t hi = pass.open ? s.n : box.hi[AxisFrame(axis)[2]];
+        RasterizeColumnsAlong<axis>(snapped, in.subpixel_bits, [&](const ColumnHit& hit, bool covered) {
           if (axis != 0) {
             const uint32_t x = HitX(axis, hit);
             if (x < s.slabs.x_begin || x >= s.slabs.x_end) return;  // another range's column
@@ -234,6 +230,16 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
           part.push_back({ColumnKey(axis, hit.i, hit.j, s.nu, s.nv) - s.key_base,
                           Crossing{k0, g << 1 | uint32_t(hit.front)}});
         });
+      };
+      for (size_t a = 0; a < setups.size(); ++a) {
+        const AxisSetup& s = setups[a];
+        if ((s.axis != 0 && !yz) || !MayCover(snapped, s.axis)) continue;
+        yz_reached |= s.axis != 0;
+        switch (s.axis) {
+          case 0: rasterize(std::integral_constant<int, 0>(), s, parts[a]); break;
+          case 1: rasterize(std::integral_constant<int, 1>(), s, parts[a]); break;
+          default: rasterize(std::integral_constant<int, 2>(), s, parts[a]); break;
+        }
       }
       // The thread reports what it holds when that grew by a few thousand crossings; past the
       // budget, or once another thread found it passed, it stops collecting Y and Z.
