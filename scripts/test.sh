@@ -28,7 +28,11 @@ case "${SANITIZE:-0}" in
     ;;
   thread)
     build_dir=${BUILD_DIR:-build-tsan}
-    export TSAN_OPTIONS="suppressions=$PWD/tests/server/tsan_grpc.supp:halt_on_error=1:second_deadlock_stack=1${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
+    # history_size=7 (the most): TSan then still has the stack of an earlier access made deep in
+    # a gRPC thread (a reply being serialized), so the suppressions below can see its gRPC frames;
+    # with the default, such a report came with "failed to restore the stack" and no frame to
+    # match (FaultInjectionTest.ClientKilledMidStreamGivesBackItsSlotAndMemory, 3 runs in 8).
+    export TSAN_OPTIONS="suppressions=$PWD/tests/server/tsan_grpc.supp:halt_on_error=1:second_deadlock_stack=1:history_size=7${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
     ;;
 esac
 ctest_args=()

@@ -191,6 +191,7 @@ Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, SolidVote v
   SweepTimes times;
   const Status swept = SweepSolid(input, spec, cancel, sweep_workspace_.get(), rows, &times);
   last_sweep_bytes_ = sweep_workspace_->peak_bytes();
+  last_sweep_together_ = {times.together, times.together_dropped};
   // Warm buffers make the next job's sweep faster, but a huge grid's are given back.
   sweep_workspace_->Trim(kKeptSweepBytes);
   RETURN_IF_ERROR(swept);

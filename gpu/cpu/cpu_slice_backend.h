@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "gpu/cpu/crossing_sweep.h"
@@ -50,6 +51,8 @@ class CpuSliceBackend final : public SliceBackend {
   // The most the sweep buffers held during the last RenderSolid, and the most kept between jobs
   // by default (a caller's Trim may keep less).
   uint64_t last_sweep_bytes() const { return last_sweep_bytes_; }
+  // How the last RenderSolid collected its crossings (SweepTimes::together, together_dropped).
+  std::pair<bool, bool> last_sweep_together() const { return last_sweep_together_; }
   static constexpr uint64_t kKeptSweepBytes = uint64_t(256) << 20;
 
   // When set, voxels whose value hinges on a near-tie are ORed into *ties per axis render (a
@@ -73,6 +76,7 @@ class CpuSliceBackend final : public SliceBackend {
   BitVolume* tie_sink_ = nullptr;
   bool sweep_ = true;
   uint64_t last_sweep_bytes_ = 0;
+  std::pair<bool, bool> last_sweep_together_{false, false};
   uint64_t run_crossings_ = SweepInput().run_crossings;
   SweepInput::Together together_ = SweepInput::Together::kAuto;
   std::unique_ptr<SweepWorkspace> sweep_workspace_ = std::make_unique<SweepWorkspace>();

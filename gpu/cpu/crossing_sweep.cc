@@ -160,6 +160,7 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
   BitVolume* ties = in.tie_sink;
   std::atomic<bool> stopped{false}, over{false};
   std::atomic<uint64_t> yz_total{0};  // the threads' Y and Z crossings, as last reported
+  const uint64_t report_step = std::clamp<uint64_t>(yz_budget / 16, 1, 4096);
   ParallelForChunks(count, in.threads, 1024, [&](size_t chunk, size_t b, size_t e) {
     // The thread's parts are taken onto its stack for the loop: the threads' vectors lie side by
     // side, and pushing through them would share their cache lines between the threads.
@@ -241,11 +242,11 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
           default: rasterize(std::integral_constant<int, 2>(), s, parts[a]); break;
         }
       }
-      // The thread reports what it holds when that grew by a few thousand crossings; past the
-      // budget, or once another thread found it passed, it stops collecting Y and Z.
-      constexpr uint64_t kReportCrossings = 4096;
+      // The thread reports what it holds when that grew by a few thousand crossings (a part of a
+      // small budget); past the budget, or once another thread found it passed, it stops
+      // collecting Y and Z.
       const uint64_t held = yz_budget > 0 && yz && yz_reached ? yz_held() : 0;
-      if (held >= yz_reported + kReportCrossings) {
+      if (held >= yz_reported + report_step) {
         const uint64_t total = yz_total.fetch_add(held - yz_reported) + held - yz_reported;
         yz_reported = held;
         if (total > yz_budget || over.load(std::memory_order_relaxed)) {
@@ -802,6 +803,8 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     buffers.NotePeak();
     SortByColumn(in, collect[0], &axes[0]);
     buffers.NotePeak();
+    times->together = true;
+    times->together_dropped = over_budget;
     if (over_budget) {
       for (int axis = 1; axis < 3; ++axis)
         for (auto& part : keyed_parts[axis]) Release(&part);

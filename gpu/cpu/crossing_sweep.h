@@ -70,6 +70,10 @@ struct SweepTimes {
   double winding_ms = 0.0;    // SweepSpec::winding: building the evaluator and deciding
   uint64_t winding_evaluations = 0;
   uint64_t winding_voxels = 0;  // voxels in leaking columns, decided by the winding number
+  // The three axes were collected in one pass (SweepInput::together); dropped: their Y and Z
+  // crossings passed the budget and were collected again in runs.
+  bool together = false;
+  bool together_dropped = false;
 };
 
 // The crossings and toggle buffers of one job, kept between jobs so that a warm backend does

@@ -150,6 +150,37 @@ TEST(CrossingSweepTest, BundledMeshesAreTheSameAsPassByPass) {
   }
 }
 
+// The three axes are collected in one pass when a sample says their Y and Z crossings fit one
+// run; forced past a small budget, the pass gives them up and the job goes on in runs. The same
+// voxels every way.
+TEST(CrossingSweepTest, TheAxesTogetherFallBackToRunsPastTheBudget) {
+  StatusOr<Mesh> mesh = io::LoadMesh(std::string(VOXEL_TEST_DATA) + "/bunny.obj");
+  ASSERT_TRUE(mesh.ok());
+  const Grid grid = testing::FitOrDie(*mesh, 96);
+  auto run = [&](uint64_t run_crossings, SweepInput::Together together, std::pair<bool, bool>* how) {
+    auto backend = std::make_unique<CpuSliceBackend>(2);
+    CpuSliceBackend* cpu = backend.get();
+    backend->set_run_crossings(run_crossings);
+    backend->set_together(together);
+    Voxelizer voxelizer(std::move(backend));
+    StatusOr<VoxelizeResult> result = voxelizer.Voxelize(*mesh, grid, VoxelizeOptions(), CancelToken());
+    EXPECT_TRUE(result.ok()) << result.status().ToString();
+    *how = cpu->last_sweep_together();
+    return result.ok() ? std::move(result).value().volume : BitVolume(grid.dims);
+  };
+  const uint64_t fits = SweepInput().run_crossings;
+  std::pair<bool, bool> how;
+  const BitVolume apart = run(fits, SweepInput::Together::kNever, &how);
+  EXPECT_EQ(how, std::make_pair(false, false));
+  EXPECT_GT(apart.Count(), 0u);
+  EXPECT_EQ(run(fits, SweepInput::Together::kAuto, &how), apart);
+  EXPECT_EQ(how, std::make_pair(true, false)) << "fits one run: together";
+  EXPECT_EQ(run(500, SweepInput::Together::kAuto, &how), apart);
+  EXPECT_FALSE(how.first) << "the sample says 500 crossings do not hold them: apart";
+  EXPECT_EQ(run(500, SweepInput::Together::kAlways, &how), apart);
+  EXPECT_EQ(how, std::make_pair(true, true)) << "forced together past the budget: dropped";
+}
+
 // ../shared/data/meshes beside the checkout (CI has it; a user's machine may not).
 TEST(CrossingSweepTest, SharedMeshesAreTheSameAsPassByPass) {
   const std::filesystem::path shared =
