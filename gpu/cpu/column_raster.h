@@ -36,8 +36,8 @@ SnappedTriangle SnapTriangle(const Vec p[3], int subpixel_bits, const glm::uvec3
 
 // Whether the triangle's snapped box holds a column center of `axis` (if not, it covers none).
 constexpr bool MayCover(const SnappedTriangle& t, int axis) {
-  const int u = axis == 2 ? 0 : axis + 1, v = axis == 0 ? 2 : axis - 1;
-  return t.first[u] <= t.last[u] && t.first[v] <= t.last[v];
+  const auto frame = AxisFrame(axis);
+  return t.first[frame[0]] <= t.last[frame[0]] && t.first[frame[1]] <= t.last[frame[1]];
 }
 
 // `p` are the triangle's grid positions in (x, y, z) (float, as GL gets them, or double for
@@ -46,10 +46,8 @@ constexpr bool MayCover(const SnappedTriangle& t, int axis) {
 // with covered == false for columns on an edge the fill rule gave away (ties to account).
 template <typename Vec, typename Fn>
 void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn);
-// The same, from the triangle as SnapTriangle made it on the grid's dims; with the axis known at
+// The same, from the triangle as SnapTriangle made it on the grid's dims, with the axis known at
 // compile time (its frame is then constants: a loop over many triangles per axis wants that).
-template <typename Fn>
-void RasterizeColumns(int axis, const SnappedTriangle& snapped, int subpixel_bits, Fn&& fn);
 template <int kAxis, typename Fn>
 void RasterizeColumnsAlong(const SnappedTriangle& snapped, int subpixel_bits, Fn&& fn);
 

@@ -115,22 +115,18 @@ void RasterizeColumnsAlong(const SnappedTriangle& snapped, int subpixel_bits, Fn
   }
 }
 
-template <typename Fn>
-void RasterizeColumns(int axis, const SnappedTriangle& snapped, int subpixel_bits, Fn&& fn) {
-  switch (axis) {
-    case 0: RasterizeColumnsAlong<0>(snapped, subpixel_bits, fn); break;
-    case 1: RasterizeColumnsAlong<1>(snapped, subpixel_bits, fn); break;
-    default: RasterizeColumnsAlong<2>(snapped, subpixel_bits, fn); break;
-  }
-}
-
 template <typename Vec, typename Fn>
 void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn) {
   const auto frame = AxisFrame(axis);
   glm::uvec3 dims(1);
   dims[frame[0]] = nu;
   dims[frame[1]] = nv;
-  RasterizeColumns(axis, SnapTriangle(p, subpixel_bits, dims), subpixel_bits, fn);
+  const SnappedTriangle snapped = SnapTriangle(p, subpixel_bits, dims);
+  switch (axis) {
+    case 0: RasterizeColumnsAlong<0>(snapped, subpixel_bits, fn); break;
+    case 1: RasterizeColumnsAlong<1>(snapped, subpixel_bits, fn); break;
+    default: RasterizeColumnsAlong<2>(snapped, subpixel_bits, fn); break;
+  }
 }
 
 }  // namespace voxel::gpu

@@ -128,9 +128,9 @@ struct AxisCollection {
 // Rasterizes the triangles `triangles` lists (all when null, `count` of them) along each axis of
 // `axes`, each triangle snapped once for all of them. With yz_budget > 0, Y and Z stop being
 // collected once the threads hold more than that many of their crossings (give or take a few
-// thousand and a triangle's worth each): *over_budget is then set, and their parts are incomplete (X is
-// always whole). The token's error, if it stops the rasterization (checked every few thousand
-// triangles).
+// thousand and a triangle's worth each): *over_budget is then set, and their parts are
+// incomplete (X is always whole). The token's error, if it stops the rasterization (checked
+// every few thousand triangles).
 template <typename Visit = NoVisit>
 Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool split_open,
                           const uint32_t* triangles, size_t count,
