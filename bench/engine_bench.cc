@@ -117,6 +117,9 @@ int main(int argc, char** argv) {
   app.add_option("--egl-device", backend_options.egl_device,
                  "GL backend's EGL device: auto | hardware | software | an index")
       ->capture_default_str();
+  app.add_option("--threads", backend_options.cpu_threads,
+                 "CPU backend threads (0: one per core), e.g. to see what the second one buys")
+      ->capture_default_str();
   app.add_option("--repeat", repeat, "warm runs after the cold one")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();

@@ -5,11 +5,13 @@
 #include <cmath>
 #include <cstring>
 #include <numeric>
+#include <optional>
 #include <utility>
 
 #include <glm/geometric.hpp>
 
 #include "gpu/grid_space.h"
+#include "gpu/parallel_for.h"
 
 namespace voxel::gpu {
 namespace {
@@ -368,27 +370,38 @@ PreparedMesh PrepareMesh(const Mesh& mesh, const PrepOptions& options) {
   const size_t nv = w.positions.size();
   const size_t nt = w.triangles.size();
 
-  // Components through shared welded vertices, numbered by their first triangle in the input.
-  UnionFind vertices(nv);
-  for (const glm::uvec3& t : w.triangles) {
-    vertices.Union(t.x, t.y);
-    vertices.Union(t.x, t.z);
-  }
-  std::vector<uint32_t> root_component(nv, kNone);
-  std::vector<uint32_t> tri_component(nt);
+  // Components through shared welded vertices, numbered by their first triangle in the input;
+  // the boundary edges do not depend on them, so with options.threads > 1 a second thread finds
+  // those meanwhile. Each task makes its own buffers, so that no thread writes into cache lines
+  // the other has just made (that costs a wait on the other core per line).
+  std::optional<UnionFind> vertices;
+  std::vector<uint32_t> root_component, tri_component;
   uint32_t component_count = 0;
-  for (size_t i = 0; i < nt; ++i) {
-    uint32_t& c = root_component[vertices.Find(w.triangles[i].x)];
-    if (c == kNone) c = component_count++;
-    tri_component[i] = c;
-  }
+  auto find_components = [&] {
+    vertices.emplace(nv);
+    for (const glm::uvec3& t : w.triangles) {
+      vertices->Union(t.x, t.y);
+      vertices->Union(t.x, t.z);
+    }
+    root_component.assign(nv, kNone);
+    tri_component.resize(nt);
+    for (size_t i = 0; i < nt; ++i) {
+      uint32_t& c = root_component[vertices->Find(w.triangles[i].x)];
+      if (c == kNone) c = component_count++;
+      tri_component[i] = c;
+    }
+  };
+  std::vector<uint64_t> odd_edges;
+  // Two tasks, [0, 2): on one thread its one chunk holds both.
+  ParallelForChunks(2, std::min(options.threads, 2u), 1, [&](size_t, size_t b, size_t e) {
+    if (b == 0) odd_edges = OddEdges(w.triangles, nv);
+    if (e == 2) find_components();
+  });
   out.components = component_count;
-
-  const std::vector<uint64_t> odd_edges = OddEdges(w.triangles, nv);
   std::vector<uint8_t> component_open(component_count, 0);
   uint32_t open_count = 0;
   for (uint64_t e : odd_edges) {
-    uint8_t& open = component_open[root_component[vertices.Find(uint32_t(e >> 32))]];
+    uint8_t& open = component_open[root_component[vertices->Find(uint32_t(e >> 32))]];
     open_count += open ^ 1u;
     open = 1;
   }
@@ -404,7 +417,7 @@ PreparedMesh PrepareMesh(const Mesh& mesh, const PrepOptions& options) {
              open_count >= 2) {
     // Closed components have no odd edge, so only open ones take part; a join needs two.
     std::vector<uint32_t> vertex_component(nv);
-    for (uint32_t v = 0; v < nv; ++v) vertex_component[v] = root_component[vertices.Find(v)];
+    for (uint32_t v = 0; v < nv; ++v) vertex_component[v] = root_component[vertices->Find(v)];
     UnionFind joined(component_count);
     JoinSeams(w.positions, odd_edges, vertex_component, options.join_tolerance, joined);
     component_group.assign(component_count, kNone);

@@ -25,6 +25,8 @@ struct PrepOptions {
   // Open pieces are joined when their boundaries come within this distance (world units).
   // The engine sets it to a fraction of a voxel.
   double join_tolerance = 0.0;
+  // Threads the preparation may use (the calling thread and gpu/parallel_for.h's helpers).
+  unsigned threads = 1;
 };
 
 struct Group {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <string>
+#include <thread>
 
 #include <glm/common.hpp>
 
@@ -146,6 +147,7 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
   PrepOptions prep_options;
   prep_options.grouping = GroupingFor(options);
   prep_options.join_tolerance = options.join_tolerance_voxels * grid.voxel_size;
+  prep_options.threads = std::max(1u, std::thread::hardware_concurrency());
   const PreparedMesh prepared = PrepareMesh(mesh, prep_options);
   const bool batching = options.batching && options.method != Method::kTraditional;
   // The job runs on the window of the grid that the mesh can reach, so a cubic or padded grid

@@ -31,8 +31,11 @@ struct SnappedTriangle {
   int64_t first[3], last[3];   // per coordinate: the centers [first, last] of its extent
 };
 
+// The corners are taken one by one, straight from where they are kept: a copy just stored on the
+// stack and read back as wider loads stalls store forwarding on every triangle.
 template <typename Vec>
-SnappedTriangle SnapTriangle(const Vec p[3], int subpixel_bits, const glm::uvec3& dims);
+SnappedTriangle SnapTriangle(const Vec& p0, const Vec& p1, const Vec& p2, int subpixel_bits,
+                             const glm::uvec3& dims);
 
 // Whether the triangle's snapped box holds a column center of `axis` (if not, it covers none).
 constexpr bool MayCover(const SnappedTriangle& t, int axis) {
@@ -48,7 +51,9 @@ template <typename Vec, typename Fn>
 void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn);
 // The same, from the triangle as SnapTriangle made it on the grid's dims, with the axis known at
 // compile time (its frame is then constants: a loop over many triangles per axis wants that).
-template <int kAxis, typename Fn>
+// Without kTolerance the hits' depth_tolerance is 0: a caller that marks no near-ties skips its
+// arithmetic (a division per triangle and axis).
+template <int kAxis, bool kTolerance = true, typename Fn>
 void RasterizeColumnsAlong(const SnappedTriangle& snapped, int subpixel_bits, Fn&& fn);
 
 // The first voxel a crossing toggles, clipped to [lo, hi]: voxel k toggles when its center

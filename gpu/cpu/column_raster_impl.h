@@ -16,13 +16,17 @@ namespace voxel::gpu {
 inline bool EdgeOwnsTies(int64_t dx, int64_t dy) { return dy < 0 || (dy == 0 && dx > 0); }
 
 template <typename Vec>
-SnappedTriangle SnapTriangle(const Vec p[3], int subpixel_bits, const glm::uvec3& dims) {
+SnappedTriangle SnapTriangle(const Vec& p0, const Vec& p1, const Vec& p2, int subpixel_bits,
+                             const glm::uvec3& dims) {
   const double scale = double(int64_t(1) << subpixel_bits);
   // Pixel centers (i + 0.5) in subpixel units are one * i + half; an arithmetic shift floors.
   const int64_t half = int64_t(scale) / 2, one = int64_t(scale);
   SnappedTriangle t;
-  for (int c = 0; c < 3; ++c)
-    for (int k = 0; k < 3; ++k) t.p[c][k] = double(p[c][k]);
+  for (int k = 0; k < 3; ++k) {
+    t.p[0][k] = double(p0[k]);
+    t.p[1][k] = double(p1[k]);
+    t.p[2][k] = double(p2[k]);
+  }
   for (int k = 0; k < 3; ++k) {
     for (int c = 0; c < 3; ++c) t.s[c][k] = SnapToSubpixel(t.p[c][k], scale);
     const int64_t lo = std::min({t.s[0][k], t.s[1][k], t.s[2][k]});
@@ -33,7 +37,7 @@ SnappedTriangle SnapTriangle(const Vec p[3], int subpixel_bits, const glm::uvec3
   return t;
 }
 
-template <int kAxis, typename Fn>
+template <int kAxis, bool kTolerance, typename Fn>
 void RasterizeColumnsAlong(const SnappedTriangle& snapped, int subpixel_bits, Fn&& fn) {
   // Most triangles of a fine mesh on a coarse grid cover no column center: that is known from
   // the snapped box, before any of the plane's arithmetic.
@@ -71,13 +75,18 @@ void RasterizeColumnsAlong(const SnappedTriangle& snapped, int subpixel_bits, Fn
   const double nu_ = e1.y * e2.z - e1.z * e2.y, nv_ = e1.z * e2.x - e1.x * e2.z;
   const double nw_ = e1.x * e2.y - e1.y * e2.x;
   const double w_min = std::min({W[0], W[1], W[2]}), w_max = std::max({W[0], W[1], W[2]});
+  // The plane's depth slopes along u and v, once per triangle (where it is not edge-on in w).
+  const double depth_du = nw_ != 0.0 ? -nu_ / nw_ : 0.0, depth_dv = nw_ != 0.0 ? -nv_ / nw_ : 0.0;
   // Depth gradient per column step, for the tolerance of GL's float interpolation.
-  const double inv_area = 1.0 / double(area);
-  const double du = ((W[1] - W[0]) * double(V[2] - V[0]) - (W[2] - W[0]) * double(V[1] - V[0])) *
-                    inv_area * scale;
-  const double dv = ((W[2] - W[0]) * double(U[1] - U[0]) - (W[1] - W[0]) * double(U[2] - U[0])) *
-                    inv_area * scale;
-  const double slope_tolerance = 1e-4 * (1.0 + std::abs(du) + std::abs(dv));
+  double slope_tolerance = 0.0;
+  if constexpr (kTolerance) {
+    const double inv_area = 1.0 / double(area);
+    const double du = ((W[1] - W[0]) * double(V[2] - V[0]) - (W[2] - W[0]) * double(V[1] - V[0])) *
+                      inv_area * scale;
+    const double dv = ((W[2] - W[0]) * double(U[1] - U[0]) - (W[1] - W[0]) * double(U[2] - U[0])) *
+                      inv_area * scale;
+    slope_tolerance = 1e-4 * (1.0 + std::abs(du) + std::abs(dv));
+  }
 
   int64_t dx[3], dy[3];
   bool owns[3];
@@ -105,11 +114,11 @@ void RasterizeColumnsAlong(const SnappedTriangle& snapped, int subpixel_bits, Fn
       }
       // E[e] is twice the area opposite vertex (e + 2) % 3.
       const double depth =
-          nw_ != 0.0 ? std::clamp(q0.z + (-nu_ / nw_) * (double(i) + 0.5 - q0.x) +
-                                      (-nv_ / nw_) * (double(j) + 0.5 - q0.y),
+          nw_ != 0.0 ? std::clamp(q0.z + depth_du * (double(i) + 0.5 - q0.x) +
+                                      depth_dv * (double(j) + 0.5 - q0.y),
                                   w_min, w_max)
-                     : (double(E[1]) * W[0] + double(E[2]) * W[1] + double(E[0]) * W[2]) * inv_area;
-      const double tol = slope_tolerance + std::abs(depth) * 0x1p-21;
+                     : (double(E[1]) * W[0] + double(E[2]) * W[1] + double(E[0]) * W[2]) * (1.0 / double(area));
+      const double tol = kTolerance ? slope_tolerance + std::abs(depth) * 0x1p-21 : 0.0;
       fn(ColumnHit{uint32_t(i), uint32_t(j), depth, tol, on_edge, front}, true);
     }
   }
@@ -121,7 +130,7 @@ void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, 
   glm::uvec3 dims(1);
   dims[frame[0]] = nu;
   dims[frame[1]] = nv;
-  const SnappedTriangle snapped = SnapTriangle(p, subpixel_bits, dims);
+  const SnappedTriangle snapped = SnapTriangle(p[0], p[1], p[2], subpixel_bits, dims);
   switch (axis) {
     case 0: RasterizeColumnsAlong<0>(snapped, subpixel_bits, fn); break;
     case 1: RasterizeColumnsAlong<1>(snapped, subpixel_bits, fn); break;

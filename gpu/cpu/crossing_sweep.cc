@@ -28,6 +28,18 @@ double MsSince(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
 }
 
+// Takes over, for the calling thread, the room of *v from its size up to `n` elements (at most
+// its capacity) before the thread pushes into it. A buffer kept from the last job was last read
+// by another thread (the sort by column); pushing into its cache lines one element at a time
+// waits on the other core for each line, which made a helper thread's share of the collection
+// 1.3x the calling thread's (docs/benchmarks.md). A memset takes the lines over in bulk.
+template <typename T>
+void ClaimRoom(BigVector<T>* v, size_t n) {
+  const size_t end = std::min(n, v->capacity());
+  if (end > v->size())
+    std::memset(static_cast<void*>(v->data() + v->size()), 0, (end - v->size()) * sizeof(T));
+}
+
 // Signals of one axis's vote input, as bits of a toggle mask.
 constexpr uint8_t kSolid = 1, kFull = 2, kHalf = 4;
 
@@ -167,13 +179,7 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
     std::array<BigVector<KeyedCrossing>, 3> parts;
     for (size_t a = 0; a < setups.size(); ++a) parts[a].swap((*setups[a].parts)[chunk]);
     bool yz = true;  // this thread still collects Y and Z
-    uint64_t yz_reported = 0;
-    auto yz_held = [&] {
-      uint64_t held = 0;
-      for (size_t a = 0; a < setups.size(); ++a)
-        if (setups[a].axis != 0) held += parts[a].size();
-      return held;
-    };
+    uint64_t yz_held = 0, yz_reported = 0;  // the Y and Z crossings its parts hold, and reported
     auto give_back = [&] {
       for (size_t a = 0; a < setups.size(); ++a) parts[a].swap((*setups[a].parts)[chunk]);
     };
@@ -188,6 +194,7 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
                                     ? axes[a].expected
                                     : std::min(axes[a].expected, double(yz_budget));
         const size_t room = size_t(expected * share * 1.25) + 1024;
+        ClaimRoom(&parts[a], room);
         if (parts[a].capacity() < room) parts[a].reserve(room);
       }
     const size_t probe = std::min<size_t>(4095, (e - b) / 8);
@@ -196,6 +203,7 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
         for (size_t a = 0; a < setups.size(); ++a) {
           if (axes[a].expected >= 0.0) continue;
           const size_t predicted = parts[a].size() * (e - b) / (probe + 1) * 5 / 4 + 1024;
+          ClaimRoom(&parts[a], predicted);
           if (parts[a].capacity() < predicted) parts[a].reserve(predicted);
         }
       if (((index - b) & 4095) == 4095 &&
@@ -210,16 +218,19 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
       const VoxelBox& box = plan.boxes[g];
       const bool keep_all = pass.open && split_open;  // totals count every crossing
       const glm::uvec3 tri = mesh.triangles[t];
-      const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
-      visit(chunk, t, p);
-      const SnappedTriangle snapped = SnapTriangle(p, in.subpixel_bits, dims);
+      const glm::dvec3 &p0 = positions[tri[0]], &p1 = positions[tri[1]], &p2 = positions[tri[2]];
+      if constexpr (!std::is_same_v<std::decay_t<Visit>, NoVisit>) {
+        const glm::dvec3 p[3] = {p0, p1, p2};
+        visit(chunk, t, p);
+      }
+      const SnappedTriangle snapped = SnapTriangle(p0, p1, p2, in.subpixel_bits, dims);
       bool yz_reached = false;  // the triangle's box holds Y or Z columns
       // One axis, known at compile time.
       auto rasterize = [&](auto along, const AxisSetup& s, BigVector<KeyedCrossing>& part) {
         constexpr int axis = decltype(along)::value;
         const uint32_t lo = pass.open ? 0 : box.lo[AxisFrame(axis)[2]];
         const uint32_t hi = pass.open ? s.n : box.hi[AxisFrame(axis)[2]];
-        RasterizeColumnsAlong<axis>(snapped, in.subpixel_bits, [&](const ColumnHit& hit, bool covered) {
+        auto on_hit = [&](const ColumnHit& hit, bool covered) {
           if (axis != 0) {
             const uint32_t x = HitX(axis, hit);
             if (x < s.slabs.x_begin || x >= s.slabs.x_end) return;  // another range's column
@@ -230,7 +241,14 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
           if (k0 >= hi && !keep_all) return;
           part.push_back({ColumnKey(axis, hit.i, hit.j, s.nu, s.nv) - s.key_base,
                           Crossing{k0, g << 1 | uint32_t(hit.front)}});
-        });
+          if (axis != 0) ++yz_held;
+        };
+        // Only the near-ties need the hits' depth tolerance.
+        if (ties != nullptr) {
+          RasterizeColumnsAlong<axis, true>(snapped, in.subpixel_bits, on_hit);
+        } else {
+          RasterizeColumnsAlong<axis, false>(snapped, in.subpixel_bits, on_hit);
+        }
       };
       for (size_t a = 0; a < setups.size(); ++a) {
         const AxisSetup& s = setups[a];
@@ -245,7 +263,7 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
       // The thread reports what it holds when that grew by a few thousand crossings (a part of a
       // small budget); past the budget, or once another thread found it passed, it stops
       // collecting Y and Z.
-      const uint64_t held = yz_budget > 0 && yz && yz_reached ? yz_held() : 0;
+      const uint64_t held = yz_budget > 0 && yz && yz_reached ? yz_held : 0;
       if (held >= yz_reported + report_step) {
         const uint64_t total = yz_total.fetch_add(held - yz_reported) + held - yz_reported;
         yz_reported = held;
@@ -408,6 +426,8 @@ class ColumnResolver {
       return false;
     }
     std::sort(events_.begin(), events_.end(), [](const Event& a, const Event& b) { return a.k < b.k; });
+    counts_ = {0, 0, 0};
+    for (const Slot& s : slots_) Count(SlotSignals(s), 1);
     uint8_t previous = 0;
     size_t e = 0;
     uint32_t k = 0;
@@ -441,30 +461,41 @@ class ColumnResolver {
     return uint32_t(slots_.size() - 1);
   }
 
+  // The slots giving each signal are counted as events change them, so that a column crossed
+  // by many passes costs its events, not its events times its passes.
   void Apply(const Event& e) {
     Slot& s = slots_[e.slot];
+    const uint8_t before = SlotSignals(s);
     if (e.kind == 0) s.parity ^= 1;
     else if (e.kind == 1) s.exits ^= 1;
     else s.entries ^= 1;
+    const uint8_t after = SlotSignals(s);
+    if (after != before) {
+      Count(before, -1);
+      Count(after, 1);
+    }
+  }
+
+  void Count(uint8_t signals, int delta) {
+    for (int b = 0; b < 3; ++b)
+      if (signals & (1 << b)) counts_[b] += delta;
   }
 
   uint8_t Signals() const {
+    return uint8_t((counts_[0] > 0 ? kSolid : 0) | (counts_[1] > 0 ? kFull : 0) |
+                   (counts_[2] > 0 ? kHalf : 0));
+  }
+
+  // What one slot contributes at the current position.
+  static uint8_t SlotSignals(const Slot& s) {
+    if (!s.split) return s.parity ? kSolid : 0;
+    if (!(s.total_exits ^ s.total_entries)) return (s.exits ^ s.entries) ? kSolid : 0;
+    // Parities taken as counts: before = entries - exits, after = exits - entries.
+    const int before = int(s.entries) - int(s.exits);
+    const int after = int(s.total_exits ^ s.exits) - int(s.total_entries ^ s.entries);
     uint8_t out = 0;
-    for (const Slot& s : slots_) {
-      if (!s.split) {
-        if (s.parity) out |= kSolid;
-        continue;
-      }
-      if (!(s.total_exits ^ s.total_entries)) {
-        if (s.exits ^ s.entries) out |= kSolid;
-        continue;
-      }
-      // Parities taken as counts: before = entries - exits, after = exits - entries.
-      const int before = int(s.entries) - int(s.exits);
-      const int after = int(s.total_exits ^ s.exits) - int(s.total_entries ^ s.entries);
-      if (before == 1 && after == 1) out |= kFull;
-      if ((before == 1 && after == 0) || (before == 0 && after == 1)) out |= kHalf;
-    }
+    if (before == 1 && after == 1) out |= kFull;
+    if ((before == 1 && after == 0) || (before == 0 && after == 1)) out |= kHalf;
     return out;
   }
 
@@ -474,6 +505,7 @@ class ColumnResolver {
   const uint32_t n_;
   const bool split_open_;
   std::vector<Slot> slots_;
+  std::array<int, 3> counts_{};  // per signal (kSolid, kFull, kHalf): the slots giving it
   std::vector<Event> events_;
   std::vector<uint32_t> passes_;
 };
@@ -613,7 +645,9 @@ void ResolveXColumns(const SweepInput& in, const JobTables& tables, bool split_o
     std::remove_reference_t<decltype(parts[chunk])> part;
     part.swap(parts[chunk]);
     // At most two toggles a crossing (its own and its group's box end): reserved, not grown.
-    part.reserve(2 * size_t(x_axis.offsets[ze * d.y] - x_axis.offsets[zb * d.y]) + 1024);
+    const size_t room = 2 * size_t(x_axis.offsets[ze * d.y] - x_axis.offsets[zb * d.y]) + 1024;
+    ClaimRoom(&part, room);
+    part.reserve(room);
     for (uint32_t z = uint32_t(zb); z < ze; ++z)
       for (uint32_t y = 0; y < d.y; ++y) {
         const uint32_t key = y + d.y * z;

@@ -104,7 +104,7 @@ TEST(WindingVoteTest, SweepPassesThreadsAndRangesGiveTheSameVoxels) {
   EXPECT_EQ(Differing(whole, RunVote(mesh, grid, Vote::kWinding, nullptr, /*sweep=*/false)), 0u)
       << "pass by pass (the GL backend's path) differs from the sweep";
   EXPECT_EQ(Differing(whole, RunVote(mesh, grid, Vote::kWinding, nullptr, true, /*threads=*/1)), 0u);
-  for (const auto [b, e] : {std::pair<uint32_t, uint32_t>{0, 7}, {7, 30}, {30, UINT32_MAX}}) {
+  for (const auto& [b, e] : {std::pair<uint32_t, uint32_t>{0, 7}, {7, 30}, {30, UINT32_MAX}}) {
     const BitVolume part = RunVote(mesh, grid, Vote::kWinding, nullptr, true, 2, b, e);
     for (uint32_t x = 0; x < grid.dims.x; ++x)
       for (uint32_t z = 0; z < grid.dims.z; ++z)
