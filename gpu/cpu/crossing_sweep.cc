@@ -29,13 +29,17 @@ double MsSince(Clock::time_point t) {
 }
 
 // Takes over, for the calling thread, the room of *v from its size up to `n` elements (at most
-// its capacity) before the thread pushes into it. A buffer kept from the last job was last read
-// by another thread (the sort by column); pushing into its cache lines one element at a time
-// waits on the other core for each line, which made a helper thread's share of the collection
-// 1.3x the calling thread's (docs/benchmarks.md). A memset takes the lines over in bulk.
+// its capacity, and at most kClaimBytes) before the thread pushes into it. A buffer kept from
+// the last job was last read by another thread (the sort by column), so its lines may sit in
+// that core's caches; pushing into them one element at a time waits on the other core for each
+// line, which made a helper thread's share of a small job's collection 1.3x the calling
+// thread's (docs/benchmarks.md). A memset takes the lines over in bulk. A large buffer is mostly
+// out of the caches anyway: claiming all of it only writes it twice (and faults in the room
+// reserved beyond what the job uses).
+constexpr size_t kClaimBytes = size_t(2) << 20;
 template <typename T>
 void ClaimRoom(BigVector<T>* v, size_t n) {
-  const size_t end = std::min(n, v->capacity());
+  const size_t end = std::min({n, v->capacity(), v->size() + kClaimBytes / sizeof(T)});
   if (end > v->size())
     std::memset(static_cast<void*>(v->data() + v->size()), 0, (end - v->size()) * sizeof(T));
 }
@@ -426,18 +430,10 @@ class ColumnResolver {
       return false;
     }
     std::sort(events_.begin(), events_.end(), [](const Event& a, const Event& b) { return a.k < b.k; });
-    counts_ = {0, 0, 0};
-    for (const Slot& s : slots_) Count(SlotSignals(s), 1);
-    uint8_t previous = 0;
-    size_t e = 0;
-    uint32_t k = 0;
-    while (true) {
-      while (e < events_.size() && events_[e].k == k) Apply(events_[e++]);
-      const uint8_t now = Signals();
-      if (now != previous) toggle(k, uint8_t(now ^ previous));
-      previous = now;
-      if (e == events_.size()) break;
-      k = events_[e].k;
+    if (slots_.size() > kCountedSlots) {
+      Walk<true>(toggle);
+    } else {
+      Walk<false>(toggle);
     }
     return leaks;
   }
@@ -461,29 +457,54 @@ class ColumnResolver {
     return uint32_t(slots_.size() - 1);
   }
 
-  // The slots giving each signal are counted as events change them, so that a column crossed
-  // by many passes costs its events, not its events times its passes.
-  void Apply(const Event& e) {
-    Slot& s = slots_[e.slot];
-    const uint8_t before = SlotSignals(s);
-    if (e.kind == 0) s.parity ^= 1;
-    else if (e.kind == 1) s.exits ^= 1;
-    else s.entries ^= 1;
-    const uint8_t after = SlotSignals(s);
-    if (after != before) {
-      Count(before, -1);
-      Count(after, 1);
+  // Walks the sorted events, calling toggle where the signals change. kCounted: the slots giving
+  // each signal are counted as events change them, so that a column crossed by many passes
+  // costs its events, not its events times its passes (2CylinderEngine at 1024^3: 7% less
+  // time); with a few slots the signals are read off them, which is cheaper than keeping
+  // counts (bun_zipper's leaking columns have one slot; counting them cost its sweep 7%).
+  static constexpr size_t kCountedSlots = 2;
+  template <bool kCounted, typename Toggle>
+  void Walk(Toggle& toggle) {
+    std::array<int, 3> counts{0, 0, 0};  // kCounted: per signal (kSolid, kFull, kHalf)
+    auto count = [&](uint8_t signals, int delta) {
+      for (int b = 0; b < 3; ++b)
+        if (signals & (1 << b)) counts[b] += delta;
+    };
+    if constexpr (kCounted)
+      for (const Slot& s : slots_) count(SlotSignals(s), 1);
+    auto apply = [&](const Event& e) {
+      Slot& s = slots_[e.slot];
+      [[maybe_unused]] const uint8_t before = kCounted ? SlotSignals(s) : 0;
+      if (e.kind == 0) s.parity ^= 1;
+      else if (e.kind == 1) s.exits ^= 1;
+      else s.entries ^= 1;
+      if constexpr (kCounted) {
+        const uint8_t after = SlotSignals(s);
+        if (after != before) {
+          count(before, -1);
+          count(after, 1);
+        }
+      }
+    };
+    auto signals = [&] {
+      if constexpr (kCounted)
+        return uint8_t((counts[0] > 0 ? kSolid : 0) | (counts[1] > 0 ? kFull : 0) |
+                       (counts[2] > 0 ? kHalf : 0));
+      uint8_t out = 0;
+      for (const Slot& s : slots_) out |= SlotSignals(s);
+      return out;
+    };
+    uint8_t previous = 0;
+    size_t e = 0;
+    uint32_t k = 0;
+    while (true) {
+      while (e < events_.size() && events_[e].k == k) apply(events_[e++]);
+      const uint8_t now = signals();
+      if (now != previous) toggle(k, uint8_t(now ^ previous));
+      previous = now;
+      if (e == events_.size()) break;
+      k = events_[e].k;
     }
-  }
-
-  void Count(uint8_t signals, int delta) {
-    for (int b = 0; b < 3; ++b)
-      if (signals & (1 << b)) counts_[b] += delta;
-  }
-
-  uint8_t Signals() const {
-    return uint8_t((counts_[0] > 0 ? kSolid : 0) | (counts_[1] > 0 ? kFull : 0) |
-                   (counts_[2] > 0 ? kHalf : 0));
   }
 
   // What one slot contributes at the current position.
@@ -505,7 +526,6 @@ class ColumnResolver {
   const uint32_t n_;
   const bool split_open_;
   std::vector<Slot> slots_;
-  std::array<int, 3> counts_{};  // per signal (kSolid, kFull, kHalf): the slots giving it
   std::vector<Event> events_;
   std::vector<uint32_t> passes_;
 };
