@@ -392,8 +392,12 @@ PreparedMesh PrepareMesh(const Mesh& mesh, const PrepOptions& options) {
     }
   };
   std::vector<uint64_t> odd_edges;
-  // Two tasks, [0, 2): on one thread its one chunk holds both.
-  ParallelForChunks(2, std::min(options.threads, 2u), 1, [&](size_t, size_t b, size_t e) {
+  // Two tasks, [0, 2): on one thread its one chunk holds both. A small mesh keeps to one: handing
+  // a task over costs more than it saves (teapot, 992 triangles: 0.06 -> 0.24 ms; bun_zipper,
+  // 69k: 3.5 -> 3.3 ms).
+  constexpr size_t kTwoTaskTriangles = 32768;
+  const unsigned threads = nt >= kTwoTaskTriangles ? std::min(options.threads, 2u) : 1u;
+  ParallelForChunks(2, threads, 1, [&](size_t, size_t b, size_t e) {
     if (b == 0) odd_edges = OddEdges(w.triangles, nv);
     if (e == 2) find_components();
   });

@@ -29,18 +29,18 @@ double MsSince(Clock::time_point t) {
 }
 
 // Takes over, for the calling thread, the room of *v from its size up to `n` elements (at most
-// its capacity, and at most kClaimBytes) before the thread pushes into it. A buffer kept from
-// the last job was last read by another thread (the sort by column), so its lines may sit in
-// that core's caches; pushing into them one element at a time waits on the other core for each
-// line, which made a helper thread's share of a small job's collection 1.3x the calling
-// thread's (docs/benchmarks.md). A memset takes the lines over in bulk. A large buffer is mostly
-// out of the caches anyway: claiming all of it only writes it twice (and faults in the room
-// reserved beyond what the job uses).
+// its capacity) before the thread pushes into it, when that room is at most kClaimBytes. A
+// buffer kept from the last job was last read by another thread (the sort by column), so its
+// lines may sit in that core's caches; pushing into them one element at a time waits on the
+// other core for each line, which made a helper thread's share of a small job's collection 1.3x
+// the calling thread's (docs/benchmarks.md). A memset takes the lines over in bulk. A larger
+// room is mostly out of the caches anyway: claiming it only writes it twice (teapot at 1024^3:
+// 3% slower) and faults in what was reserved beyond the job's use.
 constexpr size_t kClaimBytes = size_t(2) << 20;
 template <typename T>
 void ClaimRoom(BigVector<T>* v, size_t n) {
-  const size_t end = std::min({n, v->capacity(), v->size() + kClaimBytes / sizeof(T)});
-  if (end > v->size())
+  const size_t end = std::min(n, v->capacity());
+  if (end > v->size() && (end - v->size()) * sizeof(T) <= kClaimBytes)
     std::memset(static_cast<void*>(v->data() + v->size()), 0, (end - v->size()) * sizeof(T));
 }
 
