@@ -263,8 +263,12 @@ TEST(VoxelizeServiceTest, DeadlineWhileQueuedEndsTheCallAndTheJobNeverRuns) {
   gate->Open();
   running->Join();
   ASSERT_TRUE(running->result->ok()) << running->result->status().ToString();
-  // The expired job is dropped when the worker reaches it, without running.
-  ASSERT_TRUE(Eventually([&] { return t.Outcome("DEADLINE_EXCEEDED") == 1; }));
+  // The expired job is dropped when the worker reaches it, without running. Its outcome is
+  // DEADLINE_EXCEEDED when the server's own deadline fired first, CANCELLED when the client's
+  // cancellation at its deadline arrived first (the server's deadline runs a little later; a
+  // loaded clean-clone run saw that).
+  ASSERT_TRUE(Eventually(
+      [&] { return t.Outcome("DEADLINE_EXCEEDED") + t.Outcome("CANCELLED") == 1; }));
   EXPECT_EQ(gate->Begun(), 1);
   ExpectServes(t, sphere);
 }
