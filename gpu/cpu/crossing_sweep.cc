@@ -115,20 +115,53 @@ struct NoVisit {
   void operator()(size_t, size_t, const glm::dvec3 (&)[3]) const {}
 };
 
-// The crossings each axis's columns expect (ExpectedColumns), from a few thousand triangles
-// spread evenly (all of a small mesh): what a job will hold, at a small part of a pass's cost.
-std::array<double, 3> SampledCrossings(const SweepInput& in) {
+// What a few thousand triangles spread evenly (all of a small mesh) say of a job, at a small
+// part of a pass's cost: the crossings each axis's columns expect (ExpectedColumns), and the
+// triangles cut into ranges of about equal work, one per thread, each with its own expectation.
+// Equal counts of triangles are not equal work: 2CylinderEngine's first half of triangles holds
+// 293k of its 355k crossings at 256^3 (its threads took 8.2 and 4.4 ms), and teapot's 992
+// triangles hold 118k, too few triangles to be split by count at all.
+struct SampledJob {
+  std::array<double, 3> crossings{0.0, 0.0, 0.0};
+  std::vector<size_t> cuts;  // range r is [cuts[r], cuts[r + 1])
+  std::vector<std::array<double, 3>> range_crossings;
+};
+
+SampledJob SampleJob(const SweepInput& in) {
   const PreparedMesh& mesh = *in.mesh;
+  const size_t n = mesh.triangles.size();
   constexpr size_t kSamples = 4096;
-  const size_t stride = std::max<size_t>(1, mesh.triangles.size() / kSamples);
-  std::array<double, 3> columns{0.0, 0.0, 0.0};
-  for (size_t t = 0; t < mesh.triangles.size(); t += stride) {
+  // A triangle's work in crossings: its fetch, snapping and setup cost about four (measured on
+  // bun_zipper, 2CylinderEngine and teapot at 256^3); and below about 16k crossings' worth a
+  // second thread's handover costs more than it saves.
+  constexpr double kTriangleWork = 4.0, kSplitWork = 16384.0;
+  const size_t stride = std::max<size_t>(1, n / kSamples);
+  std::vector<std::array<double, 3>> columns;  // per sample
+  std::vector<double> work_before{0.0};        // per sample, and the total
+  for (size_t t = 0; t < n; t += stride) {
     const glm::uvec3 tri = mesh.triangles[t];
     const glm::dvec3 p[3] = {(*in.positions)[tri[0]], (*in.positions)[tri[1]], (*in.positions)[tri[2]]};
-    for (int axis = 0; axis < 3; ++axis) columns[axis] += ExpectedColumns(p, axis);
+    std::array<double, 3>& c = columns.emplace_back();
+    for (int axis = 0; axis < 3; ++axis) c[axis] = ExpectedColumns(p, axis) * double(stride);
+    work_before.push_back(work_before.back() + kTriangleWork * double(stride) + c[0] + c[1] + c[2]);
   }
-  for (double& c : columns) c *= double(stride);
-  return columns;
+  const double total = work_before.back();
+  const size_t ranges = total < kSplitWork ? 1 : std::max(1u, in.threads);
+  SampledJob job;
+  job.cuts.assign(ranges + 1, n);
+  job.cuts[0] = 0;
+  job.range_crossings.assign(ranges, {0.0, 0.0, 0.0});
+  size_t range = 0;
+  for (size_t i = 0; i < columns.size(); ++i) {
+    // Sample i stands for the triangles [i * stride, (i + 1) * stride).
+    while (range + 1 < ranges && work_before[i] >= total * double(range + 1) / double(ranges))
+      job.cuts[++range] = std::min(n, i * stride);
+    for (int axis = 0; axis < 3; ++axis) {
+      job.crossings[axis] += columns[i][axis];
+      job.range_crossings[range][axis] += columns[i][axis];
+    }
+  }
+  return job;
 }
 
 // One axis of a collection: the slabs whose columns it keeps (Y and Z; X keeps every column),
@@ -147,11 +180,14 @@ struct AxisCollection {
 // thousand and a triangle's worth each): *over_budget is then set, and their parts are
 // incomplete (X is always whole). The token's error, if it stops the rasterization (checked
 // every few thousand triangles).
+// With `sample` (all triangles: `triangles` null), the threads take its ranges and reserve what
+// each range expects.
 template <typename Visit = NoVisit>
 Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool split_open,
                           const uint32_t* triangles, size_t count,
                           const std::vector<AxisCollection>& axes, uint64_t yz_budget,
-                          bool* over_budget, const CancelToken& cancel, Visit&& visit = Visit()) {
+                          bool* over_budget, const CancelToken& cancel,
+                          const SampledJob* sample = nullptr, Visit&& visit = Visit()) {
   const PreparedMesh& mesh = *in.mesh;
   const PassPlan& plan = *in.plan;
   const glm::uvec3 dims = in.grid.dims;
@@ -177,7 +213,7 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
   std::atomic<bool> stopped{false}, over{false};
   std::atomic<uint64_t> yz_total{0};  // the threads' Y and Z crossings, as last reported
   const uint64_t report_step = std::clamp<uint64_t>(yz_budget / 16, 1, 4096);
-  ParallelForChunks(count, in.threads, 1024, [&](size_t chunk, size_t b, size_t e) {
+  auto collect = [&](size_t chunk, size_t b, size_t e) {
     // The thread's parts are taken onto its stack for the loop: the threads' vectors lie side by
     // side, and pushing through them would share their cache lines between the threads.
     std::array<BigVector<KeyedCrossing>, 3> parts;
@@ -193,11 +229,14 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
     const double share = double(e - b) / double(std::max<size_t>(1, count));
     for (size_t a = 0; a < setups.size(); ++a)
       if (axes[a].expected >= 0.0) {
-        // Y and Z never hold more than the budget.
-        const double expected = axes[a].axis == 0 || yz_budget == 0
-                                    ? axes[a].expected
-                                    : std::min(axes[a].expected, double(yz_budget));
-        const size_t room = size_t(expected * share * 1.25) + 1024;
+        const double own = sample != nullptr ? sample->range_crossings[chunk][axes[a].axis]
+                                             : axes[a].expected * share;
+        // Y and Z never hold more than the budget, over all threads.
+        const double expected =
+            axes[a].axis == 0 || yz_budget == 0
+                ? own
+                : own * std::min(1.0, double(yz_budget) / std::max(1.0, axes[a].expected));
+        const size_t room = size_t(expected * 1.25) + 1024;
         ClaimRoom(&parts[a], room);
         if (parts[a].capacity() < room) parts[a].reserve(room);
       }
@@ -278,7 +317,15 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
       }
     }
     give_back();
-  });
+  };
+  if (sample != nullptr && triangles == nullptr) {
+    const size_t ranges = sample->cuts.size() - 1;
+    ParallelForChunks(ranges, unsigned(ranges), 1, [&](size_t r, size_t, size_t) {
+      collect(r, sample->cuts[r], sample->cuts[r + 1]);
+    });
+  } else {
+    ParallelForChunks(count, in.threads, 1024, collect);
+  }
   if (over_budget != nullptr) *over_budget = over;
   if (stopped) return cancel.Check();
   return Status::Ok();
@@ -315,7 +362,7 @@ Status CollectCrossings(const SweepInput& in, const JobTables& tables, int axis,
                         Visit&& visit = Visit()) {
   const std::vector<AxisCollection> axes{{axis, slabs, parts}};
   RETURN_IF_ERROR(RasterizeCrossings(in, tables, split_open, triangles, count, axes, 0, nullptr,
-                                     cancel, visit));
+                                     cancel, nullptr, visit));
   SortByColumn(in, axes[0], out);
   return Status::Ok();
 }
@@ -827,8 +874,8 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   // Not with the winding vote: it narrows the runs.
   const bool may_be_together =
       spec.axes[0] && plan_runs && !winding && in.together != SweepInput::Together::kNever;
-  const std::array<double, 3> expected =
-      may_be_together ? SampledCrossings(in) : std::array<double, 3>{-1.0, -1.0, -1.0};
+  const SampledJob sample = may_be_together ? SampleJob(in) : SampledJob{{-1.0, -1.0, -1.0}, {}, {}};
+  const std::array<double, 3>& expected = sample.crossings;
   const bool together = may_be_together && (in.together == SweepInput::Together::kAlways ||
                                             in.run_crossings == 0 ||
                                             expected[1] + expected[2] <= 0.85 * double(in.run_crossings));
@@ -853,7 +900,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
       if (spec.axes[axis]) collect.push_back({axis, range, &keyed_parts[axis], expected[axis]});
     bool over_budget = false;
     RETURN_IF_ERROR(RasterizeCrossings(in, tables, split_open, nullptr, in.mesh->triangles.size(),
-                                       collect, in.run_crossings, &over_budget, cancel));
+                                       collect, in.run_crossings, &over_budget, cancel, &sample));
     buffers.NotePeak();
     SortByColumn(in, collect[0], &axes[0]);
     buffers.NotePeak();
