@@ -92,6 +92,16 @@ constexpr uint16_t kMetadataFlag = 0x8000;
 
 }  // namespace
 
+std::optional<DracoVersion> PeekDracoVersion(std::string_view bytes) {
+  Reader in(bytes);
+  if (!in.Equals("DRACO", 5)) return std::nullopt;
+  DracoVersion version;
+  version.major = in.U8();
+  version.minor = in.U8();
+  if (!in.ok()) return std::nullopt;
+  return version;
+}
+
 std::optional<DracoMeshCounts> PeekDracoMeshCounts(std::string_view bytes) {
   Reader in(bytes);
   if (!in.Equals("DRACO", 5)) return std::nullopt;

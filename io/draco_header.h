@@ -23,4 +23,10 @@ struct DracoMeshCounts {
 // most the first few hundred bytes plus the metadata, whatever the file size.
 std::optional<DracoMeshCounts> PeekDracoMeshCounts(std::string_view bytes);
 
+struct DracoVersion {
+  int major = 0, minor = 0;
+};
+// The bitstream version of bytes that start as a Draco file; nullopt for anything else.
+std::optional<DracoVersion> PeekDracoVersion(std::string_view bytes);
+
 }  // namespace voxel::io

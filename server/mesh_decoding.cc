@@ -27,6 +27,16 @@ Status TooManyTriangles(uint64_t triangles, const MeshLimits& limits) {
 
 StatusOr<Mesh> DecodeUploadedMesh(std::string_view bytes, const MeshLimits& limits) {
   if (bytes.empty()) return InvalidArgument("mesh_chunk: no mesh bytes were sent");
+  // Bitstreams before 2.0 (Draco's encoders before 1.0, 2017) declare their counts in a layout
+  // the peek below does not read, and Draco's decoder reserves whatever they declare (a 53-byte
+  // file asked for 5.5 GB; found by the fuzzer): uploads take 2.x only. Local files of any
+  // version still load (the CLI re-encodes what it sends).
+  if (const std::optional<io::DracoVersion> version = io::PeekDracoVersion(bytes);
+      version && version->major < 2)
+    return InvalidArgument("mesh: Draco bitstream " + std::to_string(version->major) + "." +
+                           std::to_string(version->minor) +
+                           " is older than 2.0, which the server does not decode; re-encode it "
+                           "with draco_encoder 1.0 or later");
   // From the counts the file declares, before the decode: a decompression bomb is refused in
   // microseconds instead of after seconds of decoding. The check after the decode stays (the
   // peek reads only the bitstreams it knows).

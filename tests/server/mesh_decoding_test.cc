@@ -36,6 +36,21 @@ TEST(MeshDecodingTest, BytesAfterTheMeshAreRefused) {
   ExpectRejected(draco + draco, StatusCode::kInvalidArgument, "bytes after the end of the mesh");
 }
 
+TEST(MeshDecodingTest, BitstreamsBefore2AreRefusedBeforeTheDecode) {
+  // The fuzzer's input that had Draco reserve 5.5 GB: a version 1.254 edgebreaker header.
+  const unsigned char bomb[] = {
+      0x44, 0x52, 0x41, 0x43, 0x4f, 0x01, 0xfe, 0x01, 0x01, 0x00, 0x00, 0x02, 0x90, 0xb0,
+      0x89, 0x01, 0xb2, 0xa5, 0x92, 0x02, 0x44, 0x52, 0x44, 0x52, 0x41, 0x43, 0x41, 0x43,
+      0x4f, 0x4f, 0x02, 0x02, 0x01, 0x01, 0xff, 0xff, 0x01, 0x00, 0x92, 0xdc, 0x00, 0x01,
+      0xfe, 0x00, 0x04, 0xe6, 0xcc, 0x18, 0x01, 0x01, 0x0b, 0x00, 0x00};
+  ExpectRejected(std::string(reinterpret_cast<const char*>(bomb), sizeof(bomb)),
+                 StatusCode::kInvalidArgument, "Draco bitstream 1.254 is older than 2.0");
+  // A current file still decodes; its version is what Debian's encoder writes.
+  const std::string current = EncodeDraco(MakeBox({0, 0, 0}, {1, 2, 3}));
+  ASSERT_GE(current.size(), 7u);
+  EXPECT_EQ(current[5], 2);
+}
+
 TEST(MeshDecodingTest, NoBytesNamesMeshChunk) {
   ExpectRejected("", StatusCode::kInvalidArgument, "mesh_chunk:");
 }
