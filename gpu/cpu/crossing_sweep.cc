@@ -180,8 +180,8 @@ struct AxisCollection {
 // thousand and a triangle's worth each): *over_budget is then set, and their parts are
 // incomplete (X is always whole). The token's error, if it stops the rasterization (checked
 // every few thousand triangles).
-// With `sample` (all triangles: `triangles` null), the threads take its ranges and reserve what
-// each range expects.
+// With `sample` (only for all triangles: `triangles` null), the threads take its ranges and
+// reserve what each range expects.
 template <typename Visit = NoVisit>
 Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool split_open,
                           const uint32_t* triangles, size_t count,
@@ -213,6 +213,7 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
   std::atomic<bool> stopped{false}, over{false};
   std::atomic<uint64_t> yz_total{0};  // the threads' Y and Z crossings, as last reported
   const uint64_t report_step = std::clamp<uint64_t>(yz_budget / 16, 1, 4096);
+  const bool ranged = sample != nullptr && triangles == nullptr;
   auto collect = [&](size_t chunk, size_t b, size_t e) {
     // The thread's parts are taken onto its stack for the loop: the threads' vectors lie side by
     // side, and pushing through them would share their cache lines between the threads.
@@ -229,8 +230,8 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
     const double share = double(e - b) / double(std::max<size_t>(1, count));
     for (size_t a = 0; a < setups.size(); ++a)
       if (axes[a].expected >= 0.0) {
-        const double own = sample != nullptr ? sample->range_crossings[chunk][axes[a].axis]
-                                             : axes[a].expected * share;
+        const double own = ranged ? sample->range_crossings[chunk][axes[a].axis]
+                                  : axes[a].expected * share;
         // Y and Z never hold more than the budget, over all threads.
         const double expected =
             axes[a].axis == 0 || yz_budget == 0
@@ -318,7 +319,7 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
     }
     give_back();
   };
-  if (sample != nullptr && triangles == nullptr) {
+  if (ranged) {
     const size_t ranges = sample->cuts.size() - 1;
     ParallelForChunks(ranges, unsigned(ranges), 1, [&](size_t r, size_t, size_t) {
       collect(r, sample->cuts[r], sample->cuts[r + 1]);
@@ -506,9 +507,10 @@ class ColumnResolver {
 
   // Walks the sorted events, calling toggle where the signals change. kCounted: the slots giving
   // each signal are counted as events change them, so that a column crossed by many passes
-  // costs its events, not its events times its passes (2CylinderEngine at 1024^3: 7% less
-  // time); with a few slots the signals are read off them, which is cheaper than keeping
-  // counts (bun_zipper's leaking columns have one slot; counting them cost its sweep 7%).
+  // costs its events, not its events times its passes (2CylinderEngine at 1024^3: 152-155 ->
+  // 144-147 ms); with a few slots the signals are read off them, which is cheaper than keeping
+  // counts (bun_zipper's leaking columns have one slot; counting them made its vote stage
+  // 35 -> 37.5 ms at 1024^3).
   static constexpr size_t kCountedSlots = 2;
   template <bool kCounted, typename Toggle>
   void Walk(Toggle& toggle) {
