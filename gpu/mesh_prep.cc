@@ -6,6 +6,7 @@
 #include <cstring>
 #include <numeric>
 #include <optional>
+#include <tuple>
 #include <utility>
 
 #include <glm/geometric.hpp>
@@ -69,8 +70,10 @@ uint64_t PositionHash(const glm::vec3& p) {
 // Table sizes: a power of two at least twice `n` (load factor at most 1/2), at least 16.
 int TableBits(size_t n) { return std::max(4, int(std::bit_width(std::max<size_t>(n, 1) * 2 - 1))); }
 
-// Valid, welded, non-degenerate triangles in input order, indexing `positions`. Welded indices
-// are given in order of first use by a valid triangle; each keeps the first such position.
+// Valid, welded, non-degenerate triangles in input order, indexing `positions`. A welded index
+// is given to each distinct finite position in order of its first input vertex; each keeps the
+// position of the first corner of a valid triangle there (which differs only in signs of zero).
+// Positions no valid triangle uses stay in the list: the renumbering leaves them out.
 struct Welded {
   std::vector<glm::vec3> positions;
   std::vector<glm::uvec3> triangles;
@@ -83,47 +86,50 @@ Welded WeldAndFilter(const Mesh& mesh, PreparedMesh& out) {
   w.positions.reserve(n);
   w.triangles.reserve(mesh.triangles.size());
 
+  // The vertices first, in index order, then the triangles: welding each corner as a triangle
+  // first used it ("is it welded yet?" per corner, then "is it new?") mispredicted a branch or
+  // two per triangle (2CylinderEngine: 150k per job, most of the welding's time).
   // Open addressing with linear probing on the position bits. Positions that reach the table
   // are finite, so float == is exactly "same bits, up to the sign of zero".
   const int bits = TableBits(n);
   const size_t mask = (size_t(1) << bits) - 1;
   std::vector<uint32_t> slots(mask + 1, kNone);
-  // Input index -> welded index, so each input vertex is hashed once however often it is used.
-  std::vector<uint32_t> remap(n, kNone);
-  auto weld = [&](uint32_t i) {
-    uint32_t& r = remap[i];
-    if (r != kNone) return r;
+  std::vector<uint32_t> welded(n);  // input index -> welded index; kNone: not finite
+  bool signed_zeros = false;        // some position welded with one that differs in its bits
+  for (size_t i = 0; i < n; ++i) {
     const glm::vec3 p = in[i];
+    if (!Finite(p)) {
+      welded[i] = kNone;
+      continue;
+    }
     for (size_t s = PositionHash(p) >> (64 - bits);; s = (s + 1) & mask) {
       const uint32_t id = slots[s];
       if (id == kNone) {
-        slots[s] = r = uint32_t(w.positions.size());
+        slots[s] = welded[i] = uint32_t(w.positions.size());
         w.positions.push_back(p);
-        return r;
+        break;
       }
-      if (w.positions[id] == p) return r = id;
+      if (w.positions[id] == p) {
+        welded[i] = id;
+        signed_zeros |= std::memcmp(&w.positions[id], &p, sizeof(p)) != 0;
+        break;
+      }
     }
-  };
+  }
 
   for (const glm::uvec3& t : mesh.triangles) {
     if (t.x >= n || t.y >= n || t.z >= n) {
       ++out.dropped_invalid;
       continue;
     }
-    glm::uvec3 wt(remap[t.x], remap[t.y], remap[t.z]);
+    const glm::uvec3 wt(welded[t.x], welded[t.y], welded[t.z]);
     if (wt.x == kNone || wt.y == kNone || wt.z == kNone) {
-      // Only a triangle with a corner not welded yet can be invalid: welded vertices passed
-      // this test before. Corners are welded in order, as they are first used.
-      if (!Finite(in[t.x]) || !Finite(in[t.y]) || !Finite(in[t.z])) {
-        ++out.dropped_invalid;
-        continue;
-      }
-      wt.x = weld(t.x);
-      wt.y = weld(t.y);
-      wt.z = weld(t.z);
+      ++out.dropped_invalid;
+      continue;
     }
     bool degenerate = wt.x == wt.y || wt.y == wt.z || wt.x == wt.z;
     if (!degenerate) {
+      // Signs of zero change no difference's value, so the kept position does not matter here.
       const glm::dvec3 a(w.positions[wt.x]);
       const glm::dvec3 cross =
           glm::cross(glm::dvec3(w.positions[wt.y]) - a, glm::dvec3(w.positions[wt.z]) - a);
@@ -134,6 +140,20 @@ Welded WeldAndFilter(const Mesh& mesh, PreparedMesh& out) {
       continue;
     }
     w.triangles.push_back(wt);
+  }
+
+  if (signed_zeros) {  // rare: take each position's bits from its first corner instead
+    std::vector<uint8_t> kept(w.positions.size(), 0);
+    for (const glm::uvec3& t : mesh.triangles) {
+      if (t.x >= n || t.y >= n || t.z >= n) continue;
+      const glm::uvec3 wt(welded[t.x], welded[t.y], welded[t.z]);
+      if (wt.x == kNone || wt.y == kNone || wt.z == kNone) continue;
+      for (int c = 0; c < 3; ++c)
+        if (!kept[wt[c]]) {
+          kept[wt[c]] = 1;
+          w.positions[wt[c]] = in[t[c]];
+        }
+    }
   }
   return w;
 }
@@ -188,11 +208,14 @@ double PointSegmentDistance(const glm::dvec3& p, const glm::dvec3& a, const glm:
   return glm::length(p - (a + t * ab));
 }
 
-// Uniform hash of boundary segments: each segment is listed in every cell its
-// tolerance-dilated extent touches, so a query is one cell lookup.
-class SegmentHash {
+// Uniform grid of boundary segments: each segment is listed in every cell its
+// tolerance-dilated extent touches, so a query is one cell. The grid is dense, with at most a
+// few cells per segment (an open-addressing table of cells cost 30 ns per listing, 1.6 ms of
+// 2CylinderEngine's 13k segments): cells about a mean segment long, larger where the
+// segments' box would need more.
+class SegmentGrid {
  public:
-  SegmentHash(const std::vector<std::pair<glm::dvec3, glm::dvec3>>& segments, double tolerance) {
+  SegmentGrid(const std::vector<std::pair<glm::dvec3, glm::dvec3>>& segments, double tolerance) {
     Box3 box;
     double total_length = 0.0;
     for (const auto& [a, b] : segments) {
@@ -201,23 +224,28 @@ class SegmentHash {
       total_length += glm::length(b - a);
     }
     origin_ = box.min - glm::dvec3(tolerance);
-    const double extent = std::max({box.Size().x, box.Size().y, box.Size().z}) + 2 * tolerance;
-    // Cells about a mean edge long keep both the per-edge cell count and the per-cell edge
-    // count small; at least twice the tolerance (a dilated piece then spans at most 3 cells
-    // per axis) and never so small that a coordinate overflows the 21-bit key.
-    const double mean = segments.empty() ? 0.0 : total_length / segments.size();
-    cell_ = std::max({tolerance * 2.0, mean, extent / double(1 << 20)});
+    const glm::dvec3 extent = box.Size() + 2.0 * tolerance;
+    // At least twice the tolerance: a dilated piece then spans at most 3 cells per axis.
+    const double mean = segments.empty() ? 0.0 : total_length / double(segments.size());
+    cell_ = std::max(tolerance * 2.0, mean);
     if (!(cell_ > 0.0)) cell_ = 1.0;
+    const double max_cells = 8.0 * double(segments.size()) + 1024.0;
+    auto count = [&](double cell) {
+      double cells = 1.0;
+      for (int k = 0; k < 3; ++k) cells *= std::floor(extent[k] / cell) + 1.0;
+      return cells;
+    };
+    cell_ = std::max(cell_, std::cbrt(extent.x * extent.y * extent.z / max_cells));
+    while (count(cell_) > max_cells) cell_ *= 1.25;
     inv_cell_ = 1.0 / cell_;
+    for (int k = 0; k < 3; ++k) dims_[k] = uint32_t(std::floor(extent[k] * inv_cell_)) + 1;
+    const size_t cells = size_t(dims_.x) * dims_.y * dims_.z;
 
-    // Each segment is listed once in each of its cells, in segment order. Cells are numbered
-    // on first sight through an open-addressing table, then listed by a counting sort.
-    std::vector<uint32_t> entry_cell, entry_segment, cell_last;
-    const size_t expected = segments.size() * 8;
-    entry_cell.reserve(expected);
-    entry_segment.reserve(expected);
-    bits_ = TableBits(segments.size() * 2);
-    slots_.assign(size_t(1) << bits_, kNone);
+    // Each segment is listed once in each of its cells, in segment order: (cell, segment)
+    // pairs, then a counting sort by cell.
+    std::vector<uint32_t> entry_cell, entry_segment, cell_last(cells, kNone);
+    entry_cell.reserve(segments.size() * 8);
+    entry_segment.reserve(segments.size() * 8);
     for (uint32_t s = 0; s < segments.size(); ++s) {
       const auto& [a, b] = segments[s];
       // Long segments are cut into pieces no longer than a cell so that a diagonal one does
@@ -226,13 +254,12 @@ class SegmentHash {
       for (int k = 0; k < pieces; ++k) {
         const glm::dvec3 p0 = a + (b - a) * (double(k) / pieces);
         const glm::dvec3 p1 = a + (b - a) * (double(k + 1) / pieces);
-        const glm::ivec3 lo = CellOf(glm::min(p0, p1) - tolerance);
-        const glm::ivec3 hi = CellOf(glm::max(p0, p1) + tolerance);
-        for (int x = lo.x; x <= hi.x; ++x)
-          for (int y = lo.y; y <= hi.y; ++y)
-            for (int z = lo.z; z <= hi.z; ++z) {
-              const uint32_t c = FindOrAddCell(Key({x, y, z}));
-              if (c == cell_last.size()) cell_last.push_back(kNone);
+        const glm::uvec3 lo = CellOf(glm::min(p0, p1) - tolerance);
+        const glm::uvec3 hi = CellOf(glm::max(p0, p1) + tolerance);
+        for (uint32_t x = lo.x; x <= hi.x; ++x)
+          for (uint32_t y = lo.y; y <= hi.y; ++y)
+            for (uint32_t z = lo.z; z <= hi.z; ++z) {
+              const uint32_t c = Index({x, y, z});
               if (cell_last[c] == s) continue;  // pieces of one segment share cells
               cell_last[c] = s;
               entry_cell.push_back(c);
@@ -240,9 +267,9 @@ class SegmentHash {
             }
       }
     }
-    cell_begin_.assign(cell_keys_.size() + 1, 0);
+    cell_begin_.assign(cells + 1, 0);
     for (uint32_t c : entry_cell) ++cell_begin_[c + 1];
-    for (size_t c = 0; c < cell_keys_.size(); ++c) cell_begin_[c + 1] += cell_begin_[c];
+    for (size_t c = 0; c < cells; ++c) cell_begin_[c + 1] += cell_begin_[c];
     std::vector<uint32_t> cursor(cell_begin_.begin(), cell_begin_.end() - 1);
     segment_ids_.resize(entry_cell.size());
     for (size_t i = 0; i < entry_cell.size(); ++i)
@@ -252,65 +279,27 @@ class SegmentHash {
   // Segments whose dilated extent may contain p (a superset of those within tolerance).
   template <typename Fn>
   void ForCandidates(const glm::dvec3& p, Fn&& fn) const {
-    const uint64_t key = Key(CellOf(p));
-    for (size_t s = Slot(key);; s = (s + 1) & (slots_.size() - 1)) {
-      const uint32_t c = slots_[s];
-      if (c == kNone) return;
-      if (cell_keys_[c] != key) continue;
-      for (uint32_t i = cell_begin_[c]; i < cell_begin_[c + 1]; ++i) fn(segment_ids_[i]);
-      return;
-    }
+    const uint32_t c = Index(CellOf(p));
+    for (uint32_t i = cell_begin_[c]; i < cell_begin_[c + 1]; ++i) fn(segment_ids_[i]);
   }
 
  private:
-  uint32_t FindOrAddCell(uint64_t key) {
-    size_t s = Slot(key);
-    for (;; s = (s + 1) & (slots_.size() - 1)) {
-      const uint32_t c = slots_[s];
-      if (c == kNone) break;
-      if (cell_keys_[c] == key) return c;
-    }
-    const uint32_t c = uint32_t(cell_keys_.size());
-    cell_keys_.push_back(key);
-    slots_[s] = c;
-    if (cell_keys_.size() * 2 > slots_.size()) {  // keep the load at most 1/2
-      bits_ += 1;
-      slots_.assign(size_t(1) << bits_, kNone);
-      for (uint32_t d = 0; d < cell_keys_.size(); ++d) {
-        size_t t = Slot(cell_keys_[d]);
-        while (slots_[t] != kNone) t = (t + 1) & (slots_.size() - 1);
-        slots_[t] = d;
-      }
-    }
+  // Everything listed or queried lies inside the dilated box, so the clamp only guards the
+  // index against rounding. Any monotone map will do, as long as listing and lookup share it.
+  glm::uvec3 CellOf(const glm::dvec3& p) const {
+    glm::uvec3 c;
+    for (int k = 0; k < 3; ++k)
+      c[k] = uint32_t(std::clamp<int64_t>(FloorToInt((p[k] - origin_[k]) * inv_cell_), 0,
+                                          int64_t(dims_[k]) - 1));
     return c;
   }
-
-  static constexpr double kMaxCell = double((1 << 21) - 1);
-
-  // Everything hashed or queried lies inside the dilated box, so the clamp only guards the key.
-  glm::ivec3 CellOf(const glm::dvec3& p) const {
-    // Any monotone map will do, as long as listing and lookup share it: a multiplication and
-    // an inline floor (this runs twice per segment piece and once per query).
-    const glm::dvec3 c = glm::clamp((p - origin_) * inv_cell_, glm::dvec3(0.0), glm::dvec3(kMaxCell));
-    return glm::ivec3(int(FloorToInt(c.x)), int(FloorToInt(c.y)), int(FloorToInt(c.z)));
-  }
-  static uint64_t Key(const glm::ivec3& c) {
-    return uint64_t(c.x) << 42 | uint64_t(c.y) << 21 | uint64_t(c.z);
-  }
-  size_t Slot(uint64_t key) const {
-    uint64_t h = key * 0x9E3779B97F4A7C15ull;
-    h ^= h >> 29;
-    h *= 0xBF58476D1CE4E5B9ull;
-    return size_t(h >> (64 - bits_));
-  }
+  uint32_t Index(const glm::uvec3& c) const { return (c.x * dims_.y + c.y) * dims_.z + c.z; }
 
   glm::dvec3 origin_{0.0};
   double cell_ = 1.0;
   double inv_cell_ = 1.0;
-  int bits_ = 4;
-  std::vector<uint64_t> cell_keys_;    // distinct cells, in order of first sight
+  glm::uvec3 dims_{1};
   std::vector<uint32_t> cell_begin_;   // cell -> first entry; one more at the end
-  std::vector<uint32_t> slots_;        // hash slot -> cell, kNone where empty
   std::vector<uint32_t> segment_ids_;  // entries' segments, grouped by cell
 };
 
@@ -328,7 +317,11 @@ void JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint64
   segment_component.reserve(odd_edges.size());
   for (uint64_t e : odd_edges) {
     const uint32_t a = uint32_t(e >> 32), b = uint32_t(e);
-    segments.emplace_back(glm::dvec3(positions[a]), glm::dvec3(positions[b]));
+    glm::dvec3 pa(positions[a]), pb(positions[b]);
+    // From the smaller end in (x, y, z) order, so that the rounding of the distance and of the
+    // pieces does not depend on how the vertices are numbered.
+    if (std::tie(pb.x, pb.y, pb.z) < std::tie(pa.x, pa.y, pa.z)) std::swap(pa, pb);
+    segments.emplace_back(pa, pb);
     segment_component.push_back(vertex_component[a]);
     on_boundary[a] = on_boundary[b] = 1;
   }
@@ -336,7 +329,7 @@ void JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint64
   for (uint32_t v = 0; v < positions.size(); ++v)
     if (on_boundary[v]) boundary_vertices.push_back(v);
 
-  const SegmentHash hash(segments, tolerance);
+  const SegmentGrid grid(segments, tolerance);
   // (component of the vertex, other component), once per vertex and other component.
   std::vector<uint64_t> near_pairs;
   std::vector<uint32_t> seen;
@@ -344,9 +337,13 @@ void JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint64
     const glm::dvec3 p(positions[v]);
     const uint32_t own = vertex_component[v];
     seen.clear();
-    hash.ForCandidates(p, [&](uint32_t s) {
+    grid.ForCandidates(p, [&](uint32_t s) {
       const uint32_t other = segment_component[s];
       if (other == own || std::find(seen.begin(), seen.end(), other) != seen.end()) return;
+      // Most candidates lie farther off than the tolerance in some coordinate.
+      const auto& [a, b] = segments[s];
+      for (int k = 0; k < 3; ++k)
+        if (p[k] < std::min(a[k], b[k]) - tolerance || p[k] > std::max(a[k], b[k]) + tolerance) return;
       if (PointSegmentDistance(p, segments[s].first, segments[s].second) > tolerance) return;
       seen.push_back(other);
       near_pairs.push_back(uint64_t(own) << 32 | other);

@@ -51,8 +51,9 @@ template <typename Vec, typename Fn>
 void RasterizeColumns(int axis, const Vec p[3], int subpixel_bits, uint32_t nu, uint32_t nv, Fn&& fn);
 // The same, from the triangle as SnapTriangle made it on the grid's dims, with the axis known at
 // compile time (its frame is then constants: a loop over many triangles per axis wants that).
-// Without kTolerance the hits' depth_tolerance is 0: a caller that marks no near-ties skips its
-// arithmetic (a division per triangle and axis).
+// Without kTolerance the hits' depth_tolerance is 0 and fn is called for covered columns only: a
+// caller that marks no near-ties skips their arithmetic (a division per triangle and axis, and a
+// test per edge where one sign test per center does).
 template <int kAxis, bool kTolerance = true, typename Fn>
 void RasterizeColumnsAlong(const SnappedTriangle& snapped, int subpixel_bits, Fn&& fn);
 

@@ -96,6 +96,44 @@ void RasterizeColumnsAlong(const SnappedTriangle& snapped, int subpixel_bits, Fn
     dy[e] = V[b] - V[a];
     owns[e] = EdgeOwnsTies(dx[e], dy[e]);
   }
+  auto depth_at = [&](int64_t i, int64_t j) {
+    return std::clamp(q0.z + depth_du * (double(i) + 0.5 - q0.x) + depth_dv * (double(j) + 0.5 - q0.y),
+                      w_min, w_max);
+  };
+  if constexpr (!kTolerance) {
+    // Without near-ties nobody asks for the centers the fill rule gave away, so a center is one
+    // test: the edge functions step by a constant per column and row, and the fill rule is a
+    // bias of one (E > 0, or E == 0 on an owning edge, is E - !owns >= 0), so inside is "no sign
+    // bit in their OR". A branch per edge mispredicted on most small triangles' boxes.
+    int64_t row[3], step_i[3], step_j[3];
+    for (int e = 0; e < 3; ++e) {
+      row[e] = dx[e] * (j0 * one + half - V[e]) - dy[e] * (i0 * one + half - U[e]) - (owns[e] ? 0 : 1);
+      step_i[e] = dy[e] * one;
+      step_j[e] = dx[e] * one;
+    }
+    for (int64_t j = j0; j <= j1; ++j) {
+      int64_t f0 = row[0], f1 = row[1], f2 = row[2];
+      for (int64_t i = i0; i <= i1; ++i) {
+        if ((f0 | f1 | f2) >= 0) {
+          const double depth =
+              nw_ != 0.0 ? depth_at(i, j)
+                         : (double(f1 + (owns[1] ? 0 : 1)) * W[0] + double(f2 + (owns[2] ? 0 : 1)) * W[1] +
+                            double(f0 + (owns[0] ? 0 : 1)) * W[2]) *
+                               (1.0 / double(area));
+          const bool on_edge = (f0 + (owns[0] ? 0 : 1)) == 0 || (f1 + (owns[1] ? 0 : 1)) == 0 ||
+                               (f2 + (owns[2] ? 0 : 1)) == 0;
+          fn(ColumnHit{uint32_t(i), uint32_t(j), depth, 0.0, on_edge, front}, true);
+        }
+        f0 -= step_i[0];
+        f1 -= step_i[1];
+        f2 -= step_i[2];
+      }
+      row[0] += step_j[0];
+      row[1] += step_j[1];
+      row[2] += step_j[2];
+    }
+    return;
+  }
   for (int64_t j = j0; j <= j1; ++j) {
     const int64_t py = j * one + half;
     for (int64_t i = i0; i <= i1; ++i) {
@@ -114,9 +152,7 @@ void RasterizeColumnsAlong(const SnappedTriangle& snapped, int subpixel_bits, Fn
       }
       // E[e] is twice the area opposite vertex (e + 2) % 3.
       const double depth =
-          nw_ != 0.0 ? std::clamp(q0.z + depth_du * (double(i) + 0.5 - q0.x) +
-                                      depth_dv * (double(j) + 0.5 - q0.y),
-                                  w_min, w_max)
+          nw_ != 0.0 ? depth_at(i, j)
                      : (double(E[1]) * W[0] + double(E[2]) * W[1] + double(E[0]) * W[2]) * (1.0 / double(area));
       const double tol = kTolerance ? slope_tolerance + std::abs(depth) * 0x1p-21 : 0.0;
       fn(ColumnHit{uint32_t(i), uint32_t(j), depth, tol, on_edge, front}, true);

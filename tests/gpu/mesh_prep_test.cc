@@ -13,6 +13,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -245,7 +246,11 @@ void JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint64
   segments.reserve(odd_edges.size());
   for (uint64_t e : odd_edges) {
     const uint32_t a = uint32_t(e >> 32), b = uint32_t(e);
-    segments.emplace_back(glm::dvec3(positions[a]), glm::dvec3(positions[b]));
+    glm::dvec3 pa(positions[a]), pb(positions[b]);
+    // From the smaller end in (x, y, z) order, so that the rounding of the distance and of the
+    // pieces does not depend on how the vertices are numbered.
+    if (std::tie(pb.x, pb.y, pb.z) < std::tie(pa.x, pa.y, pa.z)) std::swap(pa, pb);
+    segments.emplace_back(pa, pb);
     segment_component.push_back(vertex_component[a]);
     boundary_vertices.push_back(a);
     boundary_vertices.push_back(b);
