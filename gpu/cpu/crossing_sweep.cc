@@ -462,22 +462,25 @@ class ColumnResolver {
       const uint32_t slot = SlotOf(pass, open && split_open_);
       if (slots_[slot].split) {
         (front ? slots_[slot].total_exits : slots_[slot].total_entries) ^= 1;
-        if (c->k0 < n_) events_.push_back({c->k0, slot, uint8_t(front ? 1 : 2)});
+        if (c->k0 < n_) events_.push_back(MakeEvent(c->k0, slot, front ? kExit : kEntry));
         continue;
       }
       const uint32_t hi = open ? n_ : plan_.boxes[g].hi[AxisFrame(axis_)[2]];
-      events_.push_back({c->k0, slot, 0});
-      if (hi < n_) events_.push_back({hi, slot, 0});
+      events_.push_back(MakeEvent(c->k0, slot, kParity));
+      if (hi < n_) events_.push_back(MakeEvent(hi, slot, kParity));
     }
     bool leaks = false;
     for (const Slot& s : slots_) leaks |= s.split && (s.total_exits ^ s.total_entries);
     // One pass whose parity is the solid (not split, or split but not leaking here): the
     // signal toggles are the crossings' own, in any order.
     if (slots_.size() == 1 && !leaks) {
-      for (const Event& e : events_) toggle(e.k, kSolid);
+      for (const Event e : events_) toggle(EventK(e), kSolid);
       return false;
     }
-    std::sort(events_.begin(), events_.end(), [](const Event& a, const Event& b) { return a.k < b.k; });
+    // Events at one position may come in any order (the walk applies them all before it reads
+    // the signals), so the slot and kind may sort with them: plain integers sort fastest (the
+    // sort was a quarter of 2CylinderEngine's X columns as 12-byte records by k).
+    std::sort(events_.begin(), events_.end());
     if (slots_.size() > kCountedSlots) {
       Walk<true>(toggle);
     } else {
@@ -492,11 +495,13 @@ class ColumnResolver {
     bool split;
     uint8_t parity = 0, exits = 0, entries = 0, total_exits = 0, total_entries = 0;
   };
-  struct Event {
-    uint32_t k;
-    uint32_t slot;
-    uint8_t kind;  // 0 parity, 1 exit, 2 entry
-  };
+  // An event: position k (high half), slot, and kind (low two bits).
+  using Event = uint64_t;
+  enum Kind : uint32_t { kParity = 0, kExit = 1, kEntry = 2 };
+  static Event MakeEvent(uint32_t k, uint32_t slot, Kind kind) {
+    return uint64_t(k) << 32 | uint64_t(slot) << 2 | kind;
+  }
+  static uint32_t EventK(Event e) { return uint32_t(e >> 32); }
 
   uint32_t SlotOf(uint32_t pass, bool split) {
     for (size_t s = 0; s < slots_.size(); ++s)
@@ -521,11 +526,12 @@ class ColumnResolver {
     };
     if constexpr (kCounted)
       for (const Slot& s : slots_) count(SlotSignals(s), 1);
-    auto apply = [&](const Event& e) {
-      Slot& s = slots_[e.slot];
+    auto apply = [&](Event e) {
+      Slot& s = slots_[uint32_t(e) >> 2];
       [[maybe_unused]] const uint8_t before = kCounted ? SlotSignals(s) : 0;
-      if (e.kind == 0) s.parity ^= 1;
-      else if (e.kind == 1) s.exits ^= 1;
+      const uint32_t kind = uint32_t(e) & 3;
+      if (kind == kParity) s.parity ^= 1;
+      else if (kind == kExit) s.exits ^= 1;
       else s.entries ^= 1;
       if constexpr (kCounted) {
         const uint8_t after = SlotSignals(s);
@@ -547,12 +553,12 @@ class ColumnResolver {
     size_t e = 0;
     uint32_t k = 0;
     while (true) {
-      while (e < events_.size() && events_[e].k == k) apply(events_[e++]);
+      while (e < events_.size() && EventK(events_[e]) == k) apply(events_[e++]);
       const uint8_t now = signals();
       if (now != previous) toggle(k, uint8_t(now ^ previous));
       previous = now;
       if (e == events_.size()) break;
-      k = events_[e].k;
+      k = EventK(events_[e]);
     }
   }
 
