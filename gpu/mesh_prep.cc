@@ -118,13 +118,15 @@ Welded WeldAndFilter(const Mesh& mesh, PreparedMesh& out) {
     }
   }
 
+  // A triangle's welded corners; false when an index is out of range or a corner not finite.
+  auto weld = [&](const glm::uvec3& t, glm::uvec3* wt) {
+    if (t.x >= n || t.y >= n || t.z >= n) return false;
+    *wt = glm::uvec3(welded[t.x], welded[t.y], welded[t.z]);
+    return wt->x != kNone && wt->y != kNone && wt->z != kNone;
+  };
   for (const glm::uvec3& t : mesh.triangles) {
-    if (t.x >= n || t.y >= n || t.z >= n) {
-      ++out.dropped_invalid;
-      continue;
-    }
-    const glm::uvec3 wt(welded[t.x], welded[t.y], welded[t.z]);
-    if (wt.x == kNone || wt.y == kNone || wt.z == kNone) {
+    glm::uvec3 wt;
+    if (!weld(t, &wt)) {
       ++out.dropped_invalid;
       continue;
     }
@@ -146,9 +148,8 @@ Welded WeldAndFilter(const Mesh& mesh, PreparedMesh& out) {
   if (signed_zeros) {  // rare: take each position's bits from its first corner instead
     std::vector<uint8_t> kept(w.positions.size(), 0);
     for (const glm::uvec3& t : mesh.triangles) {
-      if (t.x >= n || t.y >= n || t.z >= n) continue;
-      const glm::uvec3 wt(welded[t.x], welded[t.y], welded[t.z]);
-      if (wt.x == kNone || wt.y == kNone || wt.z == kNone) continue;
+      glm::uvec3 wt;
+      if (!weld(t, &wt)) continue;
       for (int c = 0; c < 3; ++c)
         if (!kept[wt[c]]) {
           kept[wt[c]] = 1;

@@ -90,10 +90,8 @@ constexpr uint8_t kSequential = 0;
 constexpr uint8_t kEdgebreaker = 1;
 constexpr uint16_t kMetadataFlag = 0x8000;
 
-}  // namespace
-
-std::optional<DracoVersion> PeekDracoVersion(std::string_view bytes) {
-  Reader in(bytes);
+// The magic and the bitstream version, the first 7 bytes of every Draco file.
+std::optional<DracoVersion> ReadVersion(Reader& in) {
   if (!in.Equals("DRACO", 5)) return std::nullopt;
   DracoVersion version;
   version.major = in.U8();
@@ -102,11 +100,18 @@ std::optional<DracoVersion> PeekDracoVersion(std::string_view bytes) {
   return version;
 }
 
+}  // namespace
+
+std::optional<DracoVersion> PeekDracoVersion(std::string_view bytes) {
+  Reader in(bytes);
+  return ReadVersion(in);
+}
+
 std::optional<DracoMeshCounts> PeekDracoMeshCounts(std::string_view bytes) {
   Reader in(bytes);
-  if (!in.Equals("DRACO", 5)) return std::nullopt;
-  const uint8_t major = in.U8();
-  const uint8_t minor = in.U8();
+  const std::optional<DracoVersion> version = ReadVersion(in);
+  if (!version) return std::nullopt;
+  const int major = version->major, minor = version->minor;
   const uint8_t encoder_type = in.U8();
   const uint8_t method = in.U8();
   const uint16_t flags = in.U16();

@@ -105,9 +105,10 @@ void RasterizeColumnsAlong(const SnappedTriangle& snapped, int subpixel_bits, Fn
     // test: the edge functions step by a constant per column and row, and the fill rule is a
     // bias of one (E > 0, or E == 0 on an owning edge, is E - !owns >= 0), so inside is "no sign
     // bit in their OR". A branch per edge mispredicted on most small triangles' boxes.
-    int64_t row[3], step_i[3], step_j[3];
+    int64_t bias[3], row[3], step_i[3], step_j[3];
     for (int e = 0; e < 3; ++e) {
-      row[e] = dx[e] * (j0 * one + half - V[e]) - dy[e] * (i0 * one + half - U[e]) - (owns[e] ? 0 : 1);
+      bias[e] = owns[e] ? 0 : 1;
+      row[e] = dx[e] * (j0 * one + half - V[e]) - dy[e] * (i0 * one + half - U[e]) - bias[e];
       step_i[e] = dy[e] * one;
       step_j[e] = dx[e] * one;
     }
@@ -115,13 +116,12 @@ void RasterizeColumnsAlong(const SnappedTriangle& snapped, int subpixel_bits, Fn
       int64_t f0 = row[0], f1 = row[1], f2 = row[2];
       for (int64_t i = i0; i <= i1; ++i) {
         if ((f0 | f1 | f2) >= 0) {
+          const int64_t E[3] = {f0 + bias[0], f1 + bias[1], f2 + bias[2]};  // unbiased
           const double depth =
               nw_ != 0.0 ? depth_at(i, j)
-                         : (double(f1 + (owns[1] ? 0 : 1)) * W[0] + double(f2 + (owns[2] ? 0 : 1)) * W[1] +
-                            double(f0 + (owns[0] ? 0 : 1)) * W[2]) *
+                         : (double(E[1]) * W[0] + double(E[2]) * W[1] + double(E[0]) * W[2]) *
                                (1.0 / double(area));
-          const bool on_edge = (f0 + (owns[0] ? 0 : 1)) == 0 || (f1 + (owns[1] ? 0 : 1)) == 0 ||
-                               (f2 + (owns[2] ? 0 : 1)) == 0;
+          const bool on_edge = E[0] == 0 || E[1] == 0 || E[2] == 0;
           fn(ColumnHit{uint32_t(i), uint32_t(j), depth, 0.0, on_edge, front}, true);
         }
         f0 -= step_i[0];

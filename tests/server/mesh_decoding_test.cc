@@ -49,6 +49,7 @@ TEST(MeshDecodingTest, BitstreamsBefore2AreRefusedBeforeTheDecode) {
   const std::string current = EncodeDraco(MakeBox({0, 0, 0}, {1, 2, 3}));
   ASSERT_GE(current.size(), 7u);
   EXPECT_EQ(current[5], 2);
+  EXPECT_TRUE(DecodeUploadedMesh(current, {}).ok());
 }
 
 TEST(MeshDecodingTest, NoBytesNamesMeshChunk) {
