@@ -1,6 +1,8 @@
-// std::allocator for big buffers (bit volumes): blocks of 4 MiB and more are 2 MiB aligned and
-// advised MADV_HUGEPAGE, so Linux backs them with transparent huge pages where it can (fewer page
-// faults on first touch; figures in docs/engine.md, section 7). Smaller blocks use operator new.
+// std::allocator for big buffers (bit volumes, the sweep's crossings): blocks of 1 MiB and more
+// are 2 MiB aligned and advised MADV_HUGEPAGE, so Linux backs them with transparent huge pages
+// where it can (fewer page faults on first touch). From 1 MiB on, one huge page costs about what
+// the small pages it replaces cost even when half of it is used (figures in docs/engine.md,
+// section 7). Smaller blocks use operator new.
 // On Linux the big blocks are their own mappings, given back to the system when freed: through
 // malloc, glibc's adaptive mmap threshold would serve later ones from its heap, where a
 // long-running server's freed job buffers stay resident. Stateless; any instance frees what any
@@ -23,7 +25,7 @@ template <typename T>
 struct HugePageAllocator {
   using value_type = T;
   static constexpr size_t kHugePage = size_t(2) << 20;
-  static constexpr size_t kThreshold = size_t(4) << 20;
+  static constexpr size_t kThreshold = size_t(1) << 20;
 
   HugePageAllocator() = default;
   template <typename U>
