@@ -5,6 +5,8 @@
 
 #include <glm/common.hpp>
 
+#include "gpu/mesh_prep.h"
+
 
 namespace voxel::gpu {
 namespace {
@@ -34,6 +36,38 @@ glm::dvec3 WindowDims(const Mesh& mesh, const Grid& grid) {
 }
 
 }  // namespace
+
+uint64_t EstimateSeamBytes(uint64_t boundary_edges, size_t vertices, size_t triangles) {
+  if (boundary_edges == 0) return 0;
+  // Per boundary edge (JoinSeams, gpu/mesh_prep.cc): the segment and its component (12), two
+  // boundary vertices (8), the grid at its build's peak (100: at most 8 listings and 8 cells a
+  // segment, 4 bytes each, twice for the cells; where each segment's listings end) and the
+  // pairs found (64: the list compacts when it has doubled what it kept, and every mesh measured
+  // kept under one unmatched pair a boundary vertex; the first 64k pairs before any compaction).
+  // Per vertex a flag and its component; per triangle (a component at most) the join's own
+  // union-find and numbering, and the vertex each component was last paired with.
+  const double per_edge = 12.0 + 8.0 + 100.0 + 64.0;
+  return uint64_t(per_edge * double(boundary_edges) + 5.0 * double(vertices) +
+                  16.0 * double(triangles) + (3 << 20));
+}
+
+uint64_t EstimatePrepBytes(const Mesh& mesh, const VoxelizeOptions& options) {
+  const double v = double(mesh.positions.size()), t = double(mesh.triangles.size());
+  // Welding (the copy, a table at most 4 slots a vertex, the map), the boundary edges (their
+  // buckets, 12 bytes a triangle, and the edges), the components (a union-find, each vertex's
+  // and each triangle's component), the sort by group and the renumbering.
+  const double weld = 12.0 * v + 16.0 * v + 4.0 * v + 12.0 * t;
+  const double odd = 4.0 * v + 1.0 * v + 12.0 * t + 24.0 * t;
+  const double components = 8.0 * v + 4.0 * t;
+  const double sorted = 12.0 * t + 16.0 * v;
+  const bool joins = options.method == Method::kGrouped && options.grouping == Grouping::kAdaptive &&
+                     options.join_tolerance_voxels > 0.0;
+  const double seams =
+      joins ? double(EstimateSeamBytes(CountBoundaryEdges(mesh), mesh.positions.size(),
+                                       mesh.triangles.size()))
+            : 0.0;
+  return uint64_t(std::ceil(weld + odd + components + sorted + seams));
+}
 
 double ExpectedColumns(const glm::dvec3 (&p)[3], int axis) {
   const int u = (axis + 1) % 3, v = (axis + 2) % 3;
@@ -65,6 +99,12 @@ std::array<uint64_t, 3> EstimateCrossings(const Mesh& mesh, const Grid& grid) {
 
 uint64_t EstimateEngineBytes(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options,
                              const EngineMemory& engine) {
+  // The preparation's temporaries are gone before the passes start.
+  return std::max(EstimatePrepBytes(mesh, options), EstimateJobBytes(mesh, grid, options, engine));
+}
+
+uint64_t EstimateJobBytes(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options,
+                          const EngineMemory& engine) {
   // The prepared mesh (welded copy, groups) and the backend's positions in grid units.
   const double prep = double(mesh.positions.size()) * (sizeof(glm::vec3) + sizeof(glm::dvec3)) +
                       double(mesh.triangles.size()) * (sizeof(glm::uvec3) + 2 * sizeof(uint32_t));

@@ -10,6 +10,9 @@
 //   so that only the X axis's are O(surface).
 // - Every other job (the GL backend, surface modes, the pass-by-pass CPU path) holds up to
 //   kMaxVolumesPerJob bit volumes of the grid (JobVolumeBytes).
+// Before either, the preparation (gpu/mesh_prep.h) holds its own temporaries, the join of open
+// pieces along their seams above all (a triangle soup makes every edge a boundary edge); the
+// job's peak is the larger of the two stages.
 // Neither counts the caller's own output (a returned volume, a reply buffer): callers add it.
 // tests/gpu/job_memory_test.cc holds the sweep's estimate against the bytes it allocates.
 #pragma once
@@ -50,7 +53,23 @@ double ExpectedColumns(const glm::dvec3 (&p)[3], int axis);
 // triangles, with a 10% margin.
 std::array<uint64_t, 3> EstimateCrossings(const Mesh& mesh, const Grid& grid);
 
+// The job's peak: the larger of its preparation's (EstimatePrepBytes) and its passes'
+// (EstimateJobBytes).
 uint64_t EstimateEngineBytes(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options,
                              const EngineMemory& engine);
+
+// The passes: the prepared mesh, the backend's positions and the sweep's buffers or volumes.
+uint64_t EstimateJobBytes(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options,
+                          const EngineMemory& engine);
+
+// PrepareMesh (gpu/mesh_prep.h) at its peak, at most: the welded copy, the boundary edges, the
+// components and, under adaptive grouping, the join of open pieces along their seams, for the
+// boundary edges it will find (CountBoundaryEdges: a weld and an edge count, a third of the
+// preparation's time). A triangle soup has three a triangle.
+uint64_t EstimatePrepBytes(const Mesh& mesh, const VoxelizeOptions& options);
+
+// The join of open pieces along their seams (PreparedMesh::seam_bytes), at most, for that many
+// boundary edges.
+uint64_t EstimateSeamBytes(uint64_t boundary_edges, size_t vertices, size_t triangles);
 
 }  // namespace voxel::gpu

@@ -30,6 +30,7 @@ class UnionFind {
     }
     return x;
   }
+  size_t size() const { return parent_.size(); }
   void Union(uint32_t a, uint32_t b) {
     a = Find(a);
     b = Find(b);
@@ -160,7 +161,8 @@ Welded WeldAndFilter(const Mesh& mesh, PreparedMesh& out) {
   return w;
 }
 
-// Edges used an odd number of times, as sorted unique keys (smaller index in the high half).
+}  // namespace
+
 // Parity is per edge, and an edge belongs to exactly one component (both ends are in it), so
 // these are every group's boundary. Edges are bucketed by their smaller vertex (a counting
 // sort); parity within a bucket needs no sorting.
@@ -211,6 +213,8 @@ std::vector<uint64_t> OddEdges(const std::vector<glm::uvec3>& triangles, size_t 
   return odd;
 }
 
+namespace {
+
 double PointSegmentDistance(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b) {
   const glm::dvec3 ab = b - a;
   const double len2 = glm::dot(ab, ab);
@@ -218,17 +222,31 @@ double PointSegmentDistance(const glm::dvec3& p, const glm::dvec3& a, const glm:
   return glm::length(p - (a + t * ab));
 }
 
+// A boundary edge by its two welded vertices, the smaller position in (x, y, z) order first, so
+// that the rounding of the distance and of the pieces does not depend on how the vertices are
+// numbered. Indices rather than positions: a triangle soup makes every edge a boundary edge.
+struct Segment {
+  uint32_t a, b;
+};
+
 // Uniform grid of boundary segments: each segment is listed in every cell its
 // tolerance-dilated extent touches, so a query is one cell. The grid is dense, with at most a
 // few cells per segment (an open-addressing table of cells cost 30 ns per listing, 1.6 ms of
 // 2CylinderEngine's 13k segments): cells about a mean segment long, larger where the
-// segments' box would need more.
+// segments' box would need more, or where the listings would pass kMaxListingsPerSegment (short
+// segments dense beside a wide tolerance, as in a soup on a coarse grid: 14 a segment).
+// The cells only narrow the candidates, so their size never changes a query's answer.
 class SegmentGrid {
  public:
-  SegmentGrid(const std::vector<std::pair<glm::dvec3, glm::dvec3>>& segments, double tolerance) {
+  static constexpr double kMaxCellsPerSegment = 8.0;
+  static constexpr size_t kMaxListingsPerSegment = 8;
+
+  SegmentGrid(const std::vector<glm::vec3>& positions, const std::vector<Segment>& segments,
+              double tolerance) {
     Box3 box;
     double total_length = 0.0;
-    for (const auto& [a, b] : segments) {
+    for (const Segment& s : segments) {
+      const glm::dvec3 a(positions[s.a]), b(positions[s.b]);
       box.Extend(a);
       box.Extend(b);
       total_length += glm::length(b - a);
@@ -239,7 +257,7 @@ class SegmentGrid {
     const double mean = segments.empty() ? 0.0 : total_length / double(segments.size());
     cell_ = std::max(tolerance * 2.0, mean);
     if (!(cell_ > 0.0)) cell_ = 1.0;
-    const double max_cells = 8.0 * double(segments.size()) + 1024.0;
+    const double max_cells = kMaxCellsPerSegment * double(segments.size()) + 1024.0;
     auto count = [&](double cell) {
       double cells = 1.0;
       for (int k = 0; k < 3; ++k) cells *= std::floor(extent[k] / cell) + 1.0;
@@ -247,17 +265,51 @@ class SegmentGrid {
     };
     cell_ = std::max(cell_, std::cbrt(extent.x * extent.y * extent.z / max_cells));
     while (count(cell_) > max_cells) cell_ *= 1.25;
+
+    // Each segment is listed once in each of its cells, in segment order: the cells, where each
+    // segment's listings end, then a counting sort by cell.
+    const size_t max_listings = kMaxListingsPerSegment * segments.size() + 1024;
+    std::vector<uint32_t> listing_cell, listing_end(segments.size());
+    listing_cell.reserve(max_listings);
+    while (!List(positions, segments, tolerance, extent, max_listings, &listing_cell, &listing_end))
+      cell_ *= 1.5;
+    const size_t cells = size_t(dims_.x) * dims_.y * dims_.z;
+    cell_begin_.assign(cells + 1, 0);
+    for (uint32_t c : listing_cell) ++cell_begin_[c + 1];
+    for (size_t c = 0; c < cells; ++c) cell_begin_[c + 1] += cell_begin_[c];
+    // cell_begin_[c] walks from c's start to its end, which is c + 1's start; then shift back.
+    segment_ids_.resize(listing_cell.size());
+    for (uint32_t s = 0, i = 0; s < segments.size(); ++s)
+      for (; i < listing_end[s]; ++i) segment_ids_[cell_begin_[listing_cell[i]]++] = s;
+    for (size_t c = cells; c > 0; --c) cell_begin_[c] = cell_begin_[c - 1];
+    cell_begin_[0] = 0;
+    peak_bytes_ = std::max(peak_bytes_, (listing_cell.capacity() + listing_end.capacity() +
+                                         cell_begin_.capacity() + segment_ids_.capacity()) *
+                                            sizeof(uint32_t));
+  }
+
+  // Segments whose dilated extent may contain p (a superset of those within tolerance).
+  template <typename Fn>
+  void ForCandidates(const glm::dvec3& p, Fn&& fn) const {
+    const uint32_t c = Index(CellOf(p));
+    for (uint32_t i = cell_begin_[c]; i < cell_begin_[c + 1]; ++i) fn(segment_ids_[i]);
+  }
+
+  // The most bytes the grid held at once (its build), about.
+  size_t peak_bytes() const { return peak_bytes_; }
+
+ private:
+  // Lists the segments in cells of cell_ (setting dims_); false when that would pass
+  // max_listings.
+  bool List(const std::vector<glm::vec3>& positions, const std::vector<Segment>& segments,
+            double tolerance, const glm::dvec3& extent, size_t max_listings,
+            std::vector<uint32_t>* listing_cell, std::vector<uint32_t>* listing_end) {
     inv_cell_ = 1.0 / cell_;
     for (int k = 0; k < 3; ++k) dims_[k] = uint32_t(std::floor(extent[k] * inv_cell_)) + 1;
-    const size_t cells = size_t(dims_.x) * dims_.y * dims_.z;
-
-    // Each segment is listed once in each of its cells, in segment order: (cell, segment)
-    // pairs, then a counting sort by cell.
-    std::vector<uint32_t> entry_cell, entry_segment, cell_last(cells, kNone);
-    entry_cell.reserve(segments.size() * 8);
-    entry_segment.reserve(segments.size() * 8);
+    std::vector<uint32_t> cell_last(size_t(dims_.x) * dims_.y * dims_.z, kNone);
+    listing_cell->clear();
     for (uint32_t s = 0; s < segments.size(); ++s) {
-      const auto& [a, b] = segments[s];
+      const glm::dvec3 a(positions[segments[s].a]), b(positions[segments[s].b]);
       // Long segments are cut into pieces no longer than a cell so that a diagonal one does
       // not claim the whole cube of cells around it.
       const int pieces = std::max(1, int(std::ceil(glm::length(b - a) * inv_cell_)));
@@ -271,29 +323,18 @@ class SegmentGrid {
             for (uint32_t z = lo.z; z <= hi.z; ++z) {
               const uint32_t c = Index({x, y, z});
               if (cell_last[c] == s) continue;  // pieces of one segment share cells
+              if (listing_cell->size() == max_listings) return false;  // within the reserve
               cell_last[c] = s;
-              entry_cell.push_back(c);
-              entry_segment.push_back(s);
+              listing_cell->push_back(c);
             }
       }
+      (*listing_end)[s] = uint32_t(listing_cell->size());
     }
-    cell_begin_.assign(cells + 1, 0);
-    for (uint32_t c : entry_cell) ++cell_begin_[c + 1];
-    for (size_t c = 0; c < cells; ++c) cell_begin_[c + 1] += cell_begin_[c];
-    std::vector<uint32_t> cursor(cell_begin_.begin(), cell_begin_.end() - 1);
-    segment_ids_.resize(entry_cell.size());
-    for (size_t i = 0; i < entry_cell.size(); ++i)
-      segment_ids_[cursor[entry_cell[i]]++] = entry_segment[i];
+    peak_bytes_ = std::max(peak_bytes_, (listing_cell->capacity() + listing_end->capacity() +
+                                         cell_last.capacity()) * sizeof(uint32_t));
+    return true;
   }
 
-  // Segments whose dilated extent may contain p (a superset of those within tolerance).
-  template <typename Fn>
-  void ForCandidates(const glm::dvec3& p, Fn&& fn) const {
-    const uint32_t c = Index(CellOf(p));
-    for (uint32_t i = cell_begin_[c]; i < cell_begin_[c + 1]; ++i) fn(segment_ids_[i]);
-  }
-
- private:
   // Everything listed or queried lies inside the dilated box, so the clamp only guards the
   // index against rounding. Any monotone map will do, as long as listing and lookup share it.
   glm::uvec3 CellOf(const glm::dvec3& p) const {
@@ -311,64 +352,107 @@ class SegmentGrid {
   glm::uvec3 dims_{1};
   std::vector<uint32_t> cell_begin_;   // cell -> first entry; one more at the end
   std::vector<uint32_t> segment_ids_;  // entries' segments, grouped by cell
+  size_t peak_bytes_ = 0;
+};
+
+// Pairs (component of a boundary vertex, other component whose boundary it lies near), each
+// from a distinct vertex; joins the pairs seen twice or more. Pairs seen once are kept until
+// the end, and the list is compacted when it has doubled: a crowd of open pieces in one place
+// then costs its distinct pairs, not one entry per vertex and neighbor.
+class NearPairs {
+ public:
+  explicit NearPairs(UnionFind& components) : components_(components) {}
+  void Add(uint32_t own, uint32_t other) {
+    pairs_.push_back(uint64_t(own) << 32 | other);
+    if (pairs_.size() >= 2 * std::max<size_t>(compacted_, 1 << 16)) Compact();
+  }
+  // Joins what is left; returns the most bytes the list held.
+  size_t Finish() {
+    Compact();
+    return peak_bytes_;
+  }
+
+ private:
+  void Compact() {
+    peak_bytes_ = std::max(peak_bytes_, pairs_.capacity() * sizeof(uint64_t));
+    std::sort(pairs_.begin(), pairs_.end());
+    size_t kept = 0;
+    for (size_t i = 0; i < pairs_.size();) {
+      size_t j = i;
+      while (j < pairs_.size() && pairs_[j] == pairs_[i]) ++j;
+      if (j - i >= 2) components_.Union(uint32_t(pairs_[i] >> 32), uint32_t(pairs_[i]));
+      else pairs_[kept++] = pairs_[i];
+      i = j;
+    }
+    pairs_.resize(kept);
+    compacted_ = kept;
+  }
+
+  UnionFind& components_;
+  std::vector<uint64_t> pairs_;
+  size_t compacted_ = 0;
+  size_t peak_bytes_ = 0;
 };
 
 // Joins open components whose boundaries run along each other: at least two distinct boundary
 // vertices of one lie within `tolerance` of the other's boundary edges. Two, because pieces
-// that merely touch at a corner share one point and are separate surfaces.
-void JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& odd_edges,
-               const std::vector<uint32_t>& vertex_component, double tolerance,
-               UnionFind& components) {
-  if (odd_edges.empty()) return;
-  std::vector<std::pair<glm::dvec3, glm::dvec3>> segments;
+// that merely touch at a corner share one point and are separate surfaces. Returns the most
+// bytes it held at once, about (PreparedMesh::seam_bytes).
+size_t JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& odd_edges,
+                 const std::vector<uint32_t>& vertex_component, double tolerance,
+                 UnionFind& components) {
+  if (odd_edges.empty()) return 0;
+  std::vector<Segment> segments;
   std::vector<uint32_t> segment_component;
   std::vector<uint8_t> on_boundary(positions.size(), 0);
   segments.reserve(odd_edges.size());
   segment_component.reserve(odd_edges.size());
   for (uint64_t e : odd_edges) {
-    const uint32_t a = uint32_t(e >> 32), b = uint32_t(e);
-    glm::dvec3 pa(positions[a]), pb(positions[b]);
-    // From the smaller end in (x, y, z) order, so that the rounding of the distance and of the
-    // pieces does not depend on how the vertices are numbered.
-    if (std::tie(pb.x, pb.y, pb.z) < std::tie(pa.x, pa.y, pa.z)) std::swap(pa, pb);
-    segments.emplace_back(pa, pb);
-    segment_component.push_back(vertex_component[a]);
-    on_boundary[a] = on_boundary[b] = 1;
+    Segment s{uint32_t(e >> 32), uint32_t(e)};
+    const glm::vec3 &pa = positions[s.a], &pb = positions[s.b];
+    if (std::tie(pb.x, pb.y, pb.z) < std::tie(pa.x, pa.y, pa.z)) std::swap(s.a, s.b);
+    segments.push_back(s);
+    segment_component.push_back(vertex_component[s.a]);
+    on_boundary[s.a] = on_boundary[s.b] = 1;
   }
   std::vector<uint32_t> boundary_vertices;  // ascending
+  boundary_vertices.reserve(size_t(std::count(on_boundary.begin(), on_boundary.end(), 1)));
   for (uint32_t v = 0; v < positions.size(); ++v)
     if (on_boundary[v]) boundary_vertices.push_back(v);
+  const size_t held = segments.capacity() * sizeof(Segment) +
+                      segment_component.capacity() * sizeof(uint32_t) + on_boundary.capacity() +
+                      boundary_vertices.capacity() * sizeof(uint32_t);
 
-  const SegmentGrid grid(segments, tolerance);
-  // (component of the vertex, other component), once per vertex and other component.
-  std::vector<uint64_t> near_pairs;
-  std::vector<uint32_t> seen;
+  const SegmentGrid grid(positions, segments, tolerance);
+  NearPairs near_pairs(components);
+  // The last boundary vertex each component was paired with: a vertex among many open pieces
+  // has as many candidates, and a list of those seen made that quadratic.
+  std::vector<uint32_t> paired_with(components.size(), kNone);
   for (uint32_t v : boundary_vertices) {
     const glm::dvec3 p(positions[v]);
     const uint32_t own = vertex_component[v];
-    seen.clear();
     grid.ForCandidates(p, [&](uint32_t s) {
       const uint32_t other = segment_component[s];
-      if (other == own || std::find(seen.begin(), seen.end(), other) != seen.end()) return;
+      if (other == own || paired_with[other] == v) return;
       // Most candidates lie farther off than the tolerance in some coordinate.
-      const auto& [a, b] = segments[s];
+      const glm::dvec3 a(positions[segments[s].a]), b(positions[segments[s].b]);
       for (int k = 0; k < 3; ++k)
         if (p[k] < std::min(a[k], b[k]) - tolerance || p[k] > std::max(a[k], b[k]) + tolerance) return;
-      if (PointSegmentDistance(p, segments[s].first, segments[s].second) > tolerance) return;
-      seen.push_back(other);
-      near_pairs.push_back(uint64_t(own) << 32 | other);
+      if (PointSegmentDistance(p, a, b) > tolerance) return;
+      paired_with[other] = v;
+      near_pairs.Add(own, other);
     });
   }
-  std::sort(near_pairs.begin(), near_pairs.end());
-  for (size_t i = 0; i < near_pairs.size();) {
-    size_t j = i;
-    while (j < near_pairs.size() && near_pairs[j] == near_pairs[i]) ++j;
-    if (j - i >= 2) components.Union(uint32_t(near_pairs[i] >> 32), uint32_t(near_pairs[i]));
-    i = j;
-  }
+  return held + paired_with.capacity() * sizeof(uint32_t) + grid.peak_bytes() + near_pairs.Finish();
 }
 
 }  // namespace
+
+uint64_t CountBoundaryEdges(const Mesh& mesh) {
+  PreparedMesh counts;
+  const Welded w = WeldAndFilter(mesh, counts);
+  return OddEdges(w.triangles, w.positions.size()).size();
+}
 
 PreparedMesh PrepareMesh(const Mesh& mesh, const PrepOptions& options) {
   PreparedMesh out;
@@ -430,7 +514,8 @@ PreparedMesh PrepareMesh(const Mesh& mesh, const PrepOptions& options) {
     std::vector<uint32_t> vertex_component(nv);
     for (uint32_t v = 0; v < nv; ++v) vertex_component[v] = root_component[vertices->Find(v)];
     UnionFind joined(component_count);
-    JoinSeams(w.positions, odd_edges, vertex_component, options.join_tolerance, joined);
+    out.seam_bytes =
+        JoinSeams(w.positions, odd_edges, vertex_component, options.join_tolerance, joined);
     component_group.assign(component_count, kNone);
     std::vector<uint32_t> root_group(component_count, kNone);
     group_count = 0;

@@ -46,7 +46,18 @@ struct PreparedMesh {
   uint32_t dropped_degenerate = 0;     // repeated welded index or zero area
   uint32_t dropped_invalid = 0;        // index out of range or non-finite position
   uint32_t components = 0;             // before adaptive joining
+  // The most bytes the adaptive join of open pieces held at once (its boundary segments, their
+  // grid, the pairs found), about: EstimateSeamBytes (gpu/job_memory.h) bounds it.
+  uint64_t seam_bytes = 0;
 };
+
+// Edges used an odd number of times by `triangles` (three distinct corners each, below
+// vertex_count), as sorted unique keys (smaller index in the high half).
+std::vector<uint64_t> OddEdges(const std::vector<glm::uvec3>& triangles, size_t vertex_count);
+
+// The boundary edges PrepareMesh finds in `mesh` (welded, degenerate and invalid triangles
+// dropped): what its join of open pieces works on. About a third of PrepareMesh's time.
+uint64_t CountBoundaryEdges(const Mesh& mesh);
 
 // Never fails on odd geometry (degenerate, non-manifold, inconsistent orientation are all
 // fine); out-of-range indices and non-finite positions drop their triangles and are counted.

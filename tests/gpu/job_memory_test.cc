@@ -4,10 +4,14 @@
 #include "gpu/job_memory.h"
 
 #include <memory>
+#include <random>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "gpu/cpu/cpu_slice_backend.h"
+#include "gpu/mesh_prep.h"
 #include "gpu/voxelizer.h"
 #include "io/mesh_loading.h"
 #include "tests/support/shapes.h"
@@ -63,7 +67,7 @@ TEST(JobMemoryTest, SweepEstimateBoundsWhatTheSweepAllocatesWithin2AndAHalfTimes
         ASSERT_TRUE(stats.ok()) << stats.status().ToString();
         const uint64_t allocated = cpu->last_sweep_bytes();
         const uint64_t estimate =
-            EstimateEngineBytes(c.mesh, grid.value(), VoxelizeOptions(), {true, threads, runs});
+            EstimateJobBytes(c.mesh, grid.value(), VoxelizeOptions(), {true, threads, runs});
         SCOPED_TRACE(std::string(c.name) + " at " + std::to_string(resolution) + ", " +
                      std::to_string(threads) + " threads, runs of " + std::to_string(runs) +
                      " crossings" + (together == SweepInput::Together::kAlways ? ", together" : "") +
@@ -114,6 +118,78 @@ TEST(JobMemoryTest, CrossingsGrowWithTheSquareOfTheResolution) {
     EXPECT_LT(at[0][axis], 2 * 3.2 * 128 * 128 * 1.1);
     EXPECT_GT(at[1][axis], 15 * at[0][axis]);
     EXPECT_LT(at[1][axis], 17 * at[0][axis]);
+  }
+}
+
+}  // namespace
+}  // namespace voxel::gpu
+
+namespace voxel::gpu {
+namespace {
+
+// `count` separate small triangles at random in the unit cube: every edge a boundary edge and
+// every triangle an open piece of its own, the worst case for the join of open pieces.
+Mesh MakeSoup(uint32_t count, float size, uint32_t seed) {
+  std::mt19937 random(seed);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  Mesh soup;
+  for (uint32_t i = 0; i < count; ++i) {
+    const glm::vec3 p(unit(random), unit(random), unit(random));
+    soup.positions.push_back(p);
+    soup.positions.push_back(p + glm::vec3(size * unit(random), size * unit(random), 0.0f));
+    soup.positions.push_back(p + glm::vec3(0.0f, size * unit(random), size * unit(random)));
+    soup.triangles.push_back({3 * i, 3 * i + 1, 3 * i + 2});
+  }
+  return soup;
+}
+
+// The join's bytes (PreparedMesh::seam_bytes) against EstimateSeamBytes, for the boundary
+// edges CountBoundaryEdges counts, on soups (sparse, and crowded: many pieces within the
+// tolerance of each other), a stack of one open piece repeated in place, and open meshes; with
+// the tolerance the engine takes (a quarter voxel) at coarse and fine grids.
+TEST(JobMemoryTest, SeamEstimateBoundsWhatTheJoinHolds) {
+  struct SeamCase {
+    std::string name;
+    Mesh mesh;
+    bool made_of_open_pieces;
+  };
+  std::vector<SeamCase> cases;
+  cases.push_back({"sparse soup", MakeSoup(20000, 0.01f, 1), true});
+  cases.push_back({"crowded soup", MakeSoup(20000, 0.2f, 2), true});
+  Mesh stack;
+  for (uint32_t i = 0; i < 300; ++i)
+    AppendMesh(stack, MakeBoxWithoutFace({0, 0, 1e-4 * i}, {1, 1, 1 + 1e-4 * i}, BoxFace::kMaxZ));
+  cases.push_back({"stacked open boxes", std::move(stack), true});
+  for (const char* file : {"test_nm.obj", "car.obj"}) {
+    StatusOr<Mesh> mesh = io::LoadMesh(std::string(VOXEL_TEST_DATA) + "/" + file);
+    ASSERT_TRUE(mesh.ok()) << file;
+    cases.push_back({file, std::move(mesh).value(), false});
+  }
+  for (const SeamCase& c : cases) {
+    const uint64_t counted = CountBoundaryEdges(c.mesh);
+    for (uint32_t resolution : {16u, 64u, 256u}) {
+      GridOptions grid_options;
+      grid_options.resolution = resolution;
+      StatusOr<Grid> grid = FitGrid(TriangleBounds(c.mesh), grid_options);
+      ASSERT_TRUE(grid.ok());
+      PrepOptions options;
+      options.join_tolerance = VoxelizeOptions().join_tolerance_voxels * grid->voxel_size;
+      const PreparedMesh prepared = PrepareMesh(c.mesh, options);
+      const uint64_t edges = OddEdges(prepared.triangles, prepared.positions.size()).size();
+      const uint64_t estimate =
+          EstimateSeamBytes(counted, c.mesh.positions.size(), c.mesh.triangles.size());
+      SCOPED_TRACE(std::string(c.name) + " at " + std::to_string(resolution) + ": " +
+                   std::to_string(edges) + " boundary edges (counted " + std::to_string(counted) +
+                   "), join held " + std::to_string(prepared.seam_bytes) + " B, estimated " +
+                   std::to_string(estimate) + " B");
+      EXPECT_EQ(edges, counted);
+      EXPECT_LE(prepared.seam_bytes, estimate);
+      if (c.made_of_open_pieces) {
+        // The join ran, and the bound is not one that says nothing.
+        EXPECT_GT(prepared.seam_bytes, 0u);
+        EXPECT_LE(double(estimate), 4.0 * double(prepared.seam_bytes) + double(4 << 20));
+      }
+    }
   }
 }
 
