@@ -397,10 +397,11 @@ class NearPairs {
 // Joins open components whose boundaries run along each other: at least two distinct boundary
 // vertices of one lie within `tolerance` of the other's boundary edges. Two, because pieces
 // that merely touch at a corner share one point and are separate surfaces. Returns the most
-// bytes it held at once, about (PreparedMesh::seam_bytes).
+// bytes it held at once, about (PreparedMesh::seam_bytes). Sets *stopped, and joins nothing
+// more, when `stop` (may be null) says so.
 size_t JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& odd_edges,
                  const std::vector<uint32_t>& vertex_component, double tolerance,
-                 UnionFind& components) {
+                 const std::function<bool()>& stop, UnionFind& components, bool* stopped) {
   if (odd_edges.empty()) return 0;
   std::vector<Segment> segments;
   std::vector<uint32_t> segment_component;
@@ -428,7 +429,12 @@ size_t JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint
   // The last boundary vertex each component was paired with: a vertex among many open pieces
   // has as many candidates, and a list of those seen made that quadratic.
   std::vector<uint32_t> paired_with(components.size(), kNone);
-  for (uint32_t v : boundary_vertices) {
+  for (size_t i = 0; i < boundary_vertices.size(); ++i) {
+    if ((i & 4095) == 4095 && stop && stop()) {
+      *stopped = true;
+      return 0;
+    }
+    const uint32_t v = boundary_vertices[i];
     const glm::dvec3 p(positions[v]);
     const uint32_t own = vertex_component[v];
     grid.ForCandidates(p, [&](uint32_t s) {
@@ -457,6 +463,11 @@ uint64_t CountBoundaryEdges(const Mesh& mesh) {
 PreparedMesh PrepareMesh(const Mesh& mesh, const PrepOptions& options) {
   PreparedMesh out;
   out.triangles_in = uint32_t(mesh.triangles.size());
+  auto stopping = [&] {
+    out.stopped = out.stopped || (options.stop && options.stop());
+    return out.stopped;
+  };
+  if (stopping()) return out;
   Welded w = WeldAndFilter(mesh, out);
   const size_t nv = w.positions.size();
   const size_t nt = w.triangles.size();
@@ -493,6 +504,7 @@ PreparedMesh PrepareMesh(const Mesh& mesh, const PrepOptions& options) {
     if (e == 2) find_components();
   });
   out.components = component_count;
+  if (stopping()) return out;
   std::vector<uint8_t> component_open(component_count, 0);
   uint32_t open_count = 0;
   for (uint64_t e : odd_edges) {
@@ -514,8 +526,9 @@ PreparedMesh PrepareMesh(const Mesh& mesh, const PrepOptions& options) {
     std::vector<uint32_t> vertex_component(nv);
     for (uint32_t v = 0; v < nv; ++v) vertex_component[v] = root_component[vertices->Find(v)];
     UnionFind joined(component_count);
-    out.seam_bytes =
-        JoinSeams(w.positions, odd_edges, vertex_component, options.join_tolerance, joined);
+    out.seam_bytes = JoinSeams(w.positions, odd_edges, vertex_component, options.join_tolerance,
+                               options.stop, joined, &out.stopped);
+    if (out.stopped) return out;
     component_group.assign(component_count, kNone);
     std::vector<uint32_t> root_group(component_count, kNone);
     group_count = 0;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "common/mesh.h"
@@ -27,6 +28,10 @@ struct PrepOptions {
   double join_tolerance = 0.0;
   // Threads the preparation may use (the calling thread and gpu/parallel_for.h's helpers).
   unsigned threads = 1;
+  // Asked between stages and every few thousand boundary vertices of the join of open pieces
+  // (whose queries grow with how crowded the pieces are): true ends the preparation early,
+  // with PreparedMesh::stopped set. Null: never.
+  std::function<bool()> stop;
 };
 
 struct Group {
@@ -49,6 +54,8 @@ struct PreparedMesh {
   // The most bytes the adaptive join of open pieces held at once (its boundary segments, their
   // grid, the pairs found), about: EstimateSeamBytes (gpu/job_memory.h) bounds it.
   uint64_t seam_bytes = 0;
+  // PrepOptions::stop said so: the rest of the mesh is not to be used.
+  bool stopped = false;
 };
 
 // Edges used an odd number of times by `triangles` (three distinct corners each, below

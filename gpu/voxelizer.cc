@@ -148,7 +148,12 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
   prep_options.grouping = GroupingFor(options);
   prep_options.join_tolerance = options.join_tolerance_voxels * grid.voxel_size;
   prep_options.threads = std::max(1u, std::thread::hardware_concurrency());
+  prep_options.stop = [&cancel] { return !cancel.Check().ok(); };
   const PreparedMesh prepared = PrepareMesh(mesh, prep_options);
+  if (prepared.stopped) {
+    Status why = cancel.Check();
+    return why.ok() ? Cancelled("job stopped during the mesh preparation") : why;
+  }
   const bool batching = options.batching && options.method != Method::kTraditional;
   // The job runs on the window of the grid that the mesh can reach, so a cubic or padded grid
   // costs what the mesh's own box costs; the rest of the volume stays empty.

@@ -588,6 +588,41 @@ TEST(MeshPrepTest, AdaptiveJoinsSeamOffsetSideways) {
   EXPECT_EQ(Prep(m, Grouping::kAdaptive, 1e-3).groups.size(), 1u);
 }
 
+// Open boxes stacked closer than the tolerance: every rim vertex has every other rim for
+// candidates, so the join's queries grow with the square of the crowd.
+Mesh StackedOpenBoxes(int count) {
+  Mesh boxes;
+  for (int i = 0; i < count; ++i)
+    AppendMesh(boxes, MakeBoxWithoutFace({0, 0, 1e-5 * i}, {1, 1, 1 + 1e-5 * i}, BoxFace::kMaxZ));
+  return boxes;
+}
+
+TEST(MeshPrepTest, StopEndsThePreparationBetweenStagesAndInsideTheJoin) {
+  const Mesh m = StackedOpenBoxes(1200);  // 4800 rim vertices
+  PrepOptions o;
+  o.join_tolerance = 1e-3;
+  // Asked at once: nothing is made.
+  o.stop = [] { return true; };
+  PreparedMesh p = PrepareMesh(m, o);
+  EXPECT_TRUE(p.stopped);
+  EXPECT_TRUE(p.groups.empty());
+  // Only the join's own questions say stop (the first two are the stages before it): it ends
+  // part way through its boundary vertices, asked every 4096.
+  int asked = 0;
+  o.stop = [&asked] { return ++asked > 2; };
+  p = PrepareMesh(m, o);
+  EXPECT_TRUE(p.stopped);
+  EXPECT_EQ(asked, 3);
+  EXPECT_TRUE(p.groups.empty());
+  // Never: one group, as without the question.
+  o.stop = [] { return false; };
+  p = PrepareMesh(m, o);
+  EXPECT_FALSE(p.stopped);
+  EXPECT_EQ(p.groups.size(), 1u);
+  o.stop = nullptr;
+  EXPECT_EQ(PrepareMesh(m, o).groups.size(), 1u);
+}
+
 TEST(MeshPrepTest, OpenPiecesTouchingAtOneVertexDoNotJoin) {
   const double e = 1e-4;
   const Mesh m = Concat({MakeBoxWithoutFace({0, 0, 0}, {1, 1, 1}, BoxFace::kMaxZ),
