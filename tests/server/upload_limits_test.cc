@@ -47,15 +47,15 @@ UploadOutcome UploadAndStall(v1::Voxelizer::Stub& stub, int chunks, std::latch& 
   return outcome;
 }
 
-// Starts the peak-RSS count again (Linux: "5" to clear_refs), so that tests run before this one
-// in the same process do not count.
+// Starts the peak-RSS count again (Linux: "5" to clear_refs) at the resident memory now.
 void ResetPeakRss() { std::ofstream("/proc/self/clear_refs") << "5"; }
 
-// Peak resident memory of this process, which holds the server and the small client side.
-uint64_t PeakRssBytes() {
+// A line of /proc/self/status in bytes ("VmHWM:": the peak since ResetPeakRss; "VmRSS:": now)
+// of this process, which holds the server and the small client side.
+uint64_t StatusBytes(const std::string& key) {
   std::ifstream status("/proc/self/status");
   for (std::string line; std::getline(status, line);)
-    if (line.rfind("VmHWM:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
+    if (line.rfind(key, 0) == 0) return std::stoull(line.substr(key.size())) * 1024;
   return 0;
 }
 
@@ -65,7 +65,10 @@ TEST(UploadLimitsTest, StalledUploadsStayInTheBudgetAndEndAfterTheIdleTimeout) {
   constexpr int kClients = 12;
   constexpr int kChunks = 24;  // MiB each: a 32 MiB buffer, so two fit in the budget
   constexpr auto kIdle = 3000ms;
+  // Tests before this one in the same process may leave memory resident (the allocator keeps
+  // what they freed), and the reset starts the peak there: it is counted from there.
   ResetPeakRss();
+  const uint64_t resident_before = StatusBytes("VmRSS:");
   ServerConfig config = TestConfig(1);
   config.memory_budget_bytes = kBudget;
   config.upload_idle_timeout = kIdle;
@@ -118,7 +121,7 @@ TEST(UploadLimitsTest, StalledUploadsStayInTheBudgetAndEndAfterTheIdleTimeout) {
   EXPECT_TRUE(after.ok()) << after.status().ToString();
 #if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
   // Sanitizers' allocators keep freed memory; elsewhere the bound is the budget plus 512 MiB.
-  EXPECT_LE(PeakRssBytes(), kBudget + (uint64_t(512) << 20));
+  EXPECT_LE(StatusBytes("VmHWM:") - resident_before, kBudget + (uint64_t(512) << 20));
 #endif
 }
 
