@@ -5,6 +5,7 @@
 
 #include <glm/common.hpp>
 
+#include "gpu/grid_space.h"
 #include "gpu/mesh_prep.h"
 
 
@@ -35,6 +36,26 @@ glm::dvec3 WindowDims(const Mesh& mesh, const Grid& grid) {
   return glm::max(hi - lo, glm::dvec3(0));
 }
 
+// std::floor and std::ceil, exactly (signs of zero aside), without the library call: integers
+// where the value is far inside int64's range, the library for the rest (huge, not finite).
+double Floor(double x) { return std::abs(x) < 0x1p52 ? double(FloorToInt(x)) : std::floor(x); }
+double Ceil(double x) { return std::abs(x) < 0x1p52 ? double(CeilToInt(x)) : std::ceil(x); }
+
+// ExpectedColumns with the axis known at compile time: a glm vector's [] with an index known
+// only at run time is a switch, and this runs three times per triangle for the estimate.
+template <int kAxis>
+double ExpectedColumnsAlong(const glm::dvec3 (&p)[3]) {
+  constexpr int u = (kAxis + 1) % 3, v = (kAxis + 2) % 3;
+  const double u0 = p[0][u], u1 = p[1][u], u2 = p[2][u];
+  const double v0 = p[0][v], v1 = p[1][v], v2 = p[2][v];
+  const double area = std::abs((u1 - u0) * (v2 - v0) - (v1 - v0) * (u2 - u0)) / 2.0;
+  const double lo_u = std::min(std::min(u0, u1), u2), hi_u = std::max(std::max(u0, u1), u2);
+  const double lo_v = std::min(std::min(v0, v1), v2), hi_v = std::max(std::max(v0, v1), v2);
+  const double box = std::max(0.0, Floor(hi_u - 0.5) - Ceil(lo_u - 0.5) + 1) *
+                     std::max(0.0, Floor(hi_v - 0.5) - Ceil(lo_v - 0.5) + 1);
+  return std::min(box, area);
+}
+
 }  // namespace
 
 uint64_t EstimateSeamBytes(uint64_t boundary_edges, size_t vertices, size_t triangles) {
@@ -52,6 +73,11 @@ uint64_t EstimateSeamBytes(uint64_t boundary_edges, size_t vertices, size_t tria
 }
 
 uint64_t EstimatePrepBytes(const Mesh& mesh, const VoxelizeOptions& options) {
+  return EstimatePrepBytes(mesh, options, CountBoundaryEdges(mesh));
+}
+
+uint64_t EstimatePrepBytes(const Mesh& mesh, const VoxelizeOptions& options,
+                           uint64_t boundary_edges) {
   const double v = double(mesh.positions.size()), t = double(mesh.triangles.size());
   // Welding (the copy, a table at most 4 slots a vertex, the map), the boundary edges (their
   // buckets, 12 bytes a triangle, and the edges), the components (a union-find, each vertex's
@@ -63,21 +89,17 @@ uint64_t EstimatePrepBytes(const Mesh& mesh, const VoxelizeOptions& options) {
   const bool joins = options.method == Method::kGrouped && options.grouping == Grouping::kAdaptive &&
                      options.join_tolerance_voxels > 0.0;
   const double seams =
-      joins ? double(EstimateSeamBytes(CountBoundaryEdges(mesh), mesh.positions.size(),
-                                       mesh.triangles.size()))
+      joins ? double(EstimateSeamBytes(boundary_edges, mesh.positions.size(), mesh.triangles.size()))
             : 0.0;
   return uint64_t(std::ceil(weld + odd + components + sorted + seams));
 }
 
 double ExpectedColumns(const glm::dvec3 (&p)[3], int axis) {
-  const int u = (axis + 1) % 3, v = (axis + 2) % 3;
-  const double area =
-      std::abs((p[1][u] - p[0][u]) * (p[2][v] - p[0][v]) - (p[1][v] - p[0][v]) * (p[2][u] - p[0][u])) / 2.0;
-  const double lo_u = std::min({p[0][u], p[1][u], p[2][u]}), hi_u = std::max({p[0][u], p[1][u], p[2][u]});
-  const double lo_v = std::min({p[0][v], p[1][v], p[2][v]}), hi_v = std::max({p[0][v], p[1][v], p[2][v]});
-  const double box = std::max(0.0, std::floor(hi_u - 0.5) - std::ceil(lo_u - 0.5) + 1) *
-                     std::max(0.0, std::floor(hi_v - 0.5) - std::ceil(lo_v - 0.5) + 1);
-  return std::min(box, area);
+  switch (axis) {
+    case 0: return ExpectedColumnsAlong<0>(p);
+    case 1: return ExpectedColumnsAlong<1>(p);
+    default: return ExpectedColumnsAlong<2>(p);
+  }
 }
 
 std::array<uint64_t, 3> EstimateCrossings(const Mesh& mesh, const Grid& grid) {
@@ -89,7 +111,9 @@ std::array<uint64_t, 3> EstimateCrossings(const Mesh& mesh, const Grid& grid) {
       if (t[k] >= mesh.positions.size()) return {0, 0, 0};  // not a mesh the engine takes
       p[k] = (glm::dvec3(mesh.positions[t[k]]) - grid.origin) * scale;
     }
-    for (int axis = 0; axis < 3; ++axis) columns[axis] += ExpectedColumns(p, axis);
+    columns[0] += ExpectedColumnsAlong<0>(p);
+    columns[1] += ExpectedColumnsAlong<1>(p);
+    columns[2] += ExpectedColumnsAlong<2>(p);
   }
   // The sum of many such counts strays little from its mean; the margin covers the rest.
   constexpr double kMargin = 1.1;
@@ -99,8 +123,11 @@ std::array<uint64_t, 3> EstimateCrossings(const Mesh& mesh, const Grid& grid) {
 
 uint64_t EstimateEngineBytes(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options,
                              const EngineMemory& engine) {
-  // The preparation's temporaries are gone before the passes start.
-  return std::max(EstimatePrepBytes(mesh, options), EstimateJobBytes(mesh, grid, options, engine));
+  // The preparation's temporaries are gone before the passes start. Its boundary edges are
+  // counted (a weld) only where, were every edge one, the preparation could be the peak.
+  const uint64_t job = EstimateJobBytes(mesh, grid, options, engine);
+  if (EstimatePrepBytes(mesh, options, 3 * uint64_t(mesh.triangles.size())) <= job) return job;
+  return std::max(job, EstimatePrepBytes(mesh, options));
 }
 
 uint64_t EstimateJobBytes(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options,

@@ -67,6 +67,9 @@ uint64_t EstimateJobBytes(const Mesh& mesh, const Grid& grid, const VoxelizeOpti
 // boundary edges it will find (CountBoundaryEdges: a weld and an edge count, a third of the
 // preparation's time). A triangle soup has three a triangle.
 uint64_t EstimatePrepBytes(const Mesh& mesh, const VoxelizeOptions& options);
+// The same for a known count of boundary edges.
+uint64_t EstimatePrepBytes(const Mesh& mesh, const VoxelizeOptions& options,
+                           uint64_t boundary_edges);
 
 // The join of open pieces along their seams (PreparedMesh::seam_bytes), at most, for that many
 // boundary edges.

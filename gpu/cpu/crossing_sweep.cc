@@ -294,14 +294,19 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
           RasterizeColumnsAlong<axis, false>(snapped, in.subpixel_bits, on_hit);
         }
       };
+      // The axis is a constant in each case, so that MayCover's frame folds away (asked with the
+      // axis at run time, its modulos were 5% of 2CylinderEngine's instructions at 256^3).
+      auto along_axis = [&](auto along, size_t a) {
+        constexpr int axis = decltype(along)::value;
+        if ((axis != 0 && !yz) || !MayCover(snapped, axis)) return;
+        yz_reached |= axis != 0;
+        rasterize(along, setups[a], parts[a]);
+      };
       for (size_t a = 0; a < setups.size(); ++a) {
-        const AxisSetup& s = setups[a];
-        if ((s.axis != 0 && !yz) || !MayCover(snapped, s.axis)) continue;
-        yz_reached |= s.axis != 0;
-        switch (s.axis) {
-          case 0: rasterize(std::integral_constant<int, 0>(), s, parts[a]); break;
-          case 1: rasterize(std::integral_constant<int, 1>(), s, parts[a]); break;
-          default: rasterize(std::integral_constant<int, 2>(), s, parts[a]); break;
+        switch (setups[a].axis) {
+          case 0: along_axis(std::integral_constant<int, 0>(), a); break;
+          case 1: along_axis(std::integral_constant<int, 1>(), a); break;
+          default: along_axis(std::integral_constant<int, 2>(), a); break;
         }
       }
       // The thread reports what it holds when that grew by a few thousand crossings (a part of a
