@@ -64,8 +64,8 @@ uint64_t EstimateJobBytes(const Mesh& mesh, const Grid& grid, const VoxelizeOpti
 
 // PrepareMesh (gpu/mesh_prep.h) at its peak, at most: the welded copy, the boundary edges, the
 // components and, under adaptive grouping, the join of open pieces along their seams, for the
-// boundary edges it will find (CountBoundaryEdges: a weld and an edge count, a third of the
-// preparation's time). A triangle soup has three a triangle.
+// boundary edges it will find (CountBoundaryEdges: a weld and an edge count, about half of the
+// preparation's work). A triangle soup has three a triangle.
 uint64_t EstimatePrepBytes(const Mesh& mesh, const VoxelizeOptions& options);
 // The same for a known count of boundary edges.
 uint64_t EstimatePrepBytes(const Mesh& mesh, const VoxelizeOptions& options,

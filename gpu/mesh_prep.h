@@ -63,7 +63,8 @@ struct PreparedMesh {
 std::vector<uint64_t> OddEdges(const std::vector<glm::uvec3>& triangles, size_t vertex_count);
 
 // The boundary edges PrepareMesh finds in `mesh` (welded, degenerate and invalid triangles
-// dropped): what its join of open pieces works on. About a third of PrepareMesh's time.
+// dropped): what its join of open pieces works on. About half of PrepareMesh's work
+// (docs/engine.md).
 uint64_t CountBoundaryEdges(const Mesh& mesh);
 
 // Never fails on odd geometry (degenerate, non-manifold, inconsistent orientation are all
