@@ -61,15 +61,16 @@ double ExpectedColumnsAlong(const glm::dvec3 (&p)[3]) {
 uint64_t EstimateSeamBytes(uint64_t boundary_edges, size_t vertices, size_t triangles) {
   if (boundary_edges == 0) return 0;
   // Per boundary edge (JoinSeams, gpu/mesh_prep.cc): the segment and its component (12), two
-  // boundary vertices (8), the grid at its build's peak (100: at most 8 listings and 8 cells a
-  // segment, 4 bytes each, twice for the cells; where each segment's listings end) and the
-  // pairs found (64: the list compacts when it has doubled what it kept, and every mesh measured
-  // kept under one unmatched pair a boundary vertex; the first 64k pairs before any compaction).
-  // Per vertex a flag and its component; per triangle (a component at most) the join's own
-  // union-find and numbering, and the vertex each component was last paired with.
-  const double per_edge = 12.0 + 8.0 + 100.0 + 64.0;
+  // boundary vertices (8), the grid at its build's peak (132: at most 8 listings a segment, each
+  // a cell, a segment and its component, and at most 8 cells a segment; where each segment's
+  // listings end) and the pairs found (64: the list compacts when it has doubled what it kept,
+  // and every mesh measured kept under one unmatched pair a boundary vertex; the first 64k pairs
+  // before any compaction, in each of the two threads' shares). Per vertex a flag and its
+  // component; per triangle (a component at most) the join's own union-find and numbering, and
+  // for each share the vertex each component was last paired with.
+  const double per_edge = 12.0 + 8.0 + 132.0 + 64.0;
   return uint64_t(per_edge * double(boundary_edges) + 5.0 * double(vertices) +
-                  16.0 * double(triangles) + (3 << 20));
+                  20.0 * double(triangles) + (4 << 20));
 }
 
 uint64_t EstimatePrepBytes(const Mesh& mesh, const VoxelizeOptions& options) {

@@ -242,7 +242,7 @@ class SegmentGrid {
   static constexpr size_t kMaxListingsPerSegment = 8;
 
   SegmentGrid(const std::vector<glm::vec3>& positions, const std::vector<Segment>& segments,
-              double tolerance) {
+              const std::vector<uint32_t>& segment_component, double tolerance) {
     Box3 box;
     double total_length = 0.0;
     for (const Segment& s : segments) {
@@ -279,20 +279,30 @@ class SegmentGrid {
     for (size_t c = 0; c < cells; ++c) cell_begin_[c + 1] += cell_begin_[c];
     // cell_begin_[c] walks from c's start to its end, which is c + 1's start; then shift back.
     segment_ids_.resize(listing_cell.size());
+    listing_component_.resize(listing_cell.size());
     for (uint32_t s = 0, i = 0; s < segments.size(); ++s)
-      for (; i < listing_end[s]; ++i) segment_ids_[cell_begin_[listing_cell[i]]++] = s;
+      for (; i < listing_end[s]; ++i) {
+        const uint32_t at = cell_begin_[listing_cell[i]]++;
+        segment_ids_[at] = s;
+        listing_component_[at] = segment_component[s];
+      }
     for (size_t c = cells; c > 0; --c) cell_begin_[c] = cell_begin_[c - 1];
     cell_begin_[0] = 0;
     peak_bytes_ = std::max(peak_bytes_, (listing_cell.capacity() + listing_end.capacity() +
-                                         cell_begin_.capacity() + segment_ids_.capacity()) *
+                                         cell_begin_.capacity() + segment_ids_.capacity() +
+                                         listing_component_.capacity()) *
                                             sizeof(uint32_t));
   }
 
-  // Segments whose dilated extent may contain p (a superset of those within tolerance).
+  // fn(segment, its component) for the segments of components other than `own` whose dilated
+  // extent may contain p (a superset of those within tolerance). Most listings in a boundary
+  // vertex's cell are its own boundary's: their components sit beside the ids, so that skipping
+  // them reads no segment.
   template <typename Fn>
-  void ForCandidates(const glm::dvec3& p, Fn&& fn) const {
+  void ForCandidates(const glm::dvec3& p, uint32_t own, Fn&& fn) const {
     const uint32_t c = Index(CellOf(p));
-    for (uint32_t i = cell_begin_[c]; i < cell_begin_[c + 1]; ++i) fn(segment_ids_[i]);
+    for (uint32_t i = cell_begin_[c]; i < cell_begin_[c + 1]; ++i)
+      if (listing_component_[i] != own) fn(segment_ids_[i], listing_component_[i]);
   }
 
   // The most bytes the grid held at once (its build), about.
@@ -352,56 +362,58 @@ class SegmentGrid {
   glm::uvec3 dims_{1};
   std::vector<uint32_t> cell_begin_;   // cell -> first entry; one more at the end
   std::vector<uint32_t> segment_ids_;  // entries' segments, grouped by cell
+  std::vector<uint32_t> listing_component_;  // and their components
   size_t peak_bytes_ = 0;
 };
 
 // Pairs (component of a boundary vertex, other component whose boundary it lies near), each
-// from a distinct vertex; joins the pairs seen twice or more. Pairs seen once are kept until
-// the end, and the list is compacted when it has doubled: a crowd of open pieces in one place
-// then costs its distinct pairs, not one entry per vertex and neighbor.
+// from a distinct vertex of one share of the boundary vertices. Pairs seen twice or more are
+// `joined`; pairs seen once are kept until the end, and the list is compacted when it has
+// doubled: a crowd of open pieces in one place then costs its distinct pairs, not one entry per
+// vertex and neighbor.
 class NearPairs {
  public:
-  explicit NearPairs(UnionFind& components) : components_(components) {}
   void Add(uint32_t own, uint32_t other) {
     pairs_.push_back(uint64_t(own) << 32 | other);
     if (pairs_.size() >= 2 * std::max<size_t>(compacted_, 1 << 16)) Compact();
   }
-  // Joins what is left; returns the most bytes the list held.
-  size_t Finish() {
-    Compact();
-    return peak_bytes_;
-  }
-
- private:
   void Compact() {
-    peak_bytes_ = std::max(peak_bytes_, pairs_.capacity() * sizeof(uint64_t));
+    peak_bytes_ = std::max(peak_bytes_, (pairs_.capacity() + joined_.capacity()) * sizeof(uint64_t));
     std::sort(pairs_.begin(), pairs_.end());
     size_t kept = 0;
     for (size_t i = 0; i < pairs_.size();) {
       size_t j = i;
       while (j < pairs_.size() && pairs_[j] == pairs_[i]) ++j;
-      if (j - i >= 2) components_.Union(uint32_t(pairs_[i] >> 32), uint32_t(pairs_[i]));
+      if (j - i >= 2) joined_.push_back(pairs_[i]);
       else pairs_[kept++] = pairs_[i];
       i = j;
     }
     pairs_.resize(kept);
     compacted_ = kept;
   }
+  // After Compact: the pairs seen once, ascending, and those seen twice or more.
+  const std::vector<uint64_t>& singles() const { return pairs_; }
+  const std::vector<uint64_t>& joined() const { return joined_; }
+  // The most bytes the lists held.
+  size_t peak_bytes() const { return peak_bytes_; }
 
-  UnionFind& components_;
-  std::vector<uint64_t> pairs_;
+ private:
+  std::vector<uint64_t> pairs_, joined_;
   size_t compacted_ = 0;
   size_t peak_bytes_ = 0;
 };
 
 // Joins open components whose boundaries run along each other: at least two distinct boundary
 // vertices of one lie within `tolerance` of the other's boundary edges. Two, because pieces
-// that merely touch at a corner share one point and are separate surfaces. Returns the most
-// bytes it held at once, about (PreparedMesh::seam_bytes). Sets *stopped, and joins nothing
+// that merely touch at a corner share one point and are separate surfaces. The boundary
+// vertices are shared among up to two of `threads` threads, each with its own pairs; the joins do not
+// depend on how (a union-find's sets do not depend on the order of the unions). Returns the
+// most bytes it held at once, about (PreparedMesh::seam_bytes). Sets *stopped, and joins nothing
 // more, when `stop` (may be null) says so.
 size_t JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& odd_edges,
                  const std::vector<uint32_t>& vertex_component, double tolerance,
-                 const std::function<bool()>& stop, UnionFind& components, bool* stopped) {
+                 const std::function<bool()>& stop, unsigned threads, UnionFind& components,
+                 bool* stopped) {
   if (odd_edges.empty()) return 0;
   std::vector<Segment> segments;
   std::vector<uint32_t> segment_component;
@@ -424,32 +436,76 @@ size_t JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint
                       segment_component.capacity() * sizeof(uint32_t) + on_boundary.capacity() +
                       boundary_vertices.capacity() * sizeof(uint32_t);
 
-  const SegmentGrid grid(positions, segments, tolerance);
-  NearPairs near_pairs(components);
-  // The last boundary vertex each component was paired with: a vertex among many open pieces
-  // has as many candidates, and a list of those seen made that quadratic.
-  std::vector<uint32_t> paired_with(components.size(), kNone);
-  for (size_t i = 0; i < boundary_vertices.size(); ++i) {
-    if ((i & 4095) == 4095 && stop && stop()) {
+  const SegmentGrid grid(positions, segments, segment_component, tolerance);
+  // A share costs a handover to another thread (tens of us here): small boundaries keep to one.
+  // Two at most: each holds its own pairs and stamps, which the memory estimate counts twice.
+  constexpr size_t kVerticesPerShare = 2048;
+  constexpr unsigned kMaxShares = 2;
+  const unsigned shares = unsigned(std::clamp<size_t>(boundary_vertices.size() / kVerticesPerShare,
+                                                      1, std::clamp(threads, 1u, kMaxShares)));
+  struct Share {
+    NearPairs pairs;
+    // The last boundary vertex each component was paired with: a vertex among many open
+    // pieces has as many candidates, and a list of those seen made that quadratic.
+    std::vector<uint32_t> paired_with;
+    bool stopped = false;
+  };
+  std::vector<Share> share(shares);
+  // Shares take turns by blocks: the crowded places of a boundary lie anywhere in vertex order
+  // (2CylinderEngine's first half took a fifth of the time).
+  constexpr size_t kBlock = 256;
+  const size_t blocks = (boundary_vertices.size() + kBlock - 1) / kBlock;
+  ParallelForChunks(shares, shares, 1, [&](size_t chunk, size_t, size_t) {
+    Share& mine = share[chunk];
+    mine.paired_with.assign(components.size(), kNone);
+    for (size_t block = chunk; block < blocks; block += shares) {
+      if (stop && block % 16 == chunk && stop()) {
+        mine.stopped = true;
+        return;
+      }
+      const size_t end = std::min(boundary_vertices.size(), (block + 1) * kBlock);
+      for (size_t i = block * kBlock; i < end; ++i) {
+        const uint32_t v = boundary_vertices[i];
+        const glm::dvec3 p(positions[v]);
+        grid.ForCandidates(p, vertex_component[v], [&](uint32_t s, uint32_t other) {
+          if (mine.paired_with[other] == v) return;
+          // Most candidates lie farther off than the tolerance in some coordinate.
+          const glm::dvec3 a(positions[segments[s].a]), b(positions[segments[s].b]);
+          for (int k = 0; k < 3; ++k)
+            if (p[k] < std::min(a[k], b[k]) - tolerance || p[k] > std::max(a[k], b[k]) + tolerance)
+              return;
+          if (PointSegmentDistance(p, a, b) > tolerance) return;
+          mine.paired_with[other] = v;
+          mine.pairs.Add(vertex_component[v], other);
+        });
+      }
+    }
+    mine.pairs.Compact();
+  });
+
+  // Pairs seen twice within a share join; so do pairs seen once in each of two shares (their
+  // vertices differ: the shares do not overlap).
+  size_t pair_bytes = 0, singles = 0;
+  for (Share& mine : share) {
+    if (mine.stopped) {
       *stopped = true;
       return 0;
     }
-    const uint32_t v = boundary_vertices[i];
-    const glm::dvec3 p(positions[v]);
-    const uint32_t own = vertex_component[v];
-    grid.ForCandidates(p, [&](uint32_t s) {
-      const uint32_t other = segment_component[s];
-      if (other == own || paired_with[other] == v) return;
-      // Most candidates lie farther off than the tolerance in some coordinate.
-      const glm::dvec3 a(positions[segments[s].a]), b(positions[segments[s].b]);
-      for (int k = 0; k < 3; ++k)
-        if (p[k] < std::min(a[k], b[k]) - tolerance || p[k] > std::max(a[k], b[k]) + tolerance) return;
-      if (PointSegmentDistance(p, a, b) > tolerance) return;
-      paired_with[other] = v;
-      near_pairs.Add(own, other);
-    });
+    for (uint64_t pair : mine.pairs.joined()) components.Union(uint32_t(pair >> 32), uint32_t(pair));
+    pair_bytes += mine.pairs.peak_bytes() + mine.paired_with.capacity() * sizeof(uint32_t);
+    singles += mine.pairs.singles().size();
   }
-  return held + paired_with.capacity() * sizeof(uint32_t) + grid.peak_bytes() + near_pairs.Finish();
+  if (shares > 1) {
+    std::vector<uint64_t> all;
+    all.reserve(singles);
+    for (const Share& mine : share)
+      all.insert(all.end(), mine.pairs.singles().begin(), mine.pairs.singles().end());
+    std::sort(all.begin(), all.end());
+    for (size_t i = 1; i < all.size(); ++i)
+      if (all[i] == all[i - 1]) components.Union(uint32_t(all[i] >> 32), uint32_t(all[i]));
+    pair_bytes += all.capacity() * sizeof(uint64_t);
+  }
+  return held + grid.peak_bytes() + pair_bytes;
 }
 
 }  // namespace
@@ -527,7 +583,7 @@ PreparedMesh PrepareMesh(const Mesh& mesh, const PrepOptions& options) {
     for (uint32_t v = 0; v < nv; ++v) vertex_component[v] = root_component[vertices->Find(v)];
     UnionFind joined(component_count);
     out.seam_bytes = JoinSeams(w.positions, odd_edges, vertex_component, options.join_tolerance,
-                               options.stop, joined, &out.stopped);
+                               options.stop, options.threads, joined, &out.stopped);
     if (out.stopped) return out;
     component_group.assign(component_count, kNone);
     std::vector<uint32_t> root_group(component_count, kNone);

@@ -720,6 +720,42 @@ TEST(MeshPrepTest, AdaptiveJoinsManyTilesQuickly) {
   EXPECT_LT(seconds, 10.0);  // debug build; quadratic joining would take minutes
 }
 
+// Two open triangles A and B along one seam, each seam's two vertices far apart in vertex order
+// (300 boundary vertices of separate tiles between them): with two threads the join's shares
+// take turns by blocks of boundary vertices, so each share sees each pair once, and the join
+// must still count the pair twice.
+TEST(MeshPrepTest, SeamVerticesInDifferentSharesStillJoin) {
+  Mesh m;
+  auto tile = [&](float x) {
+    const uint32_t base = uint32_t(m.positions.size());
+    for (glm::vec3 corner : {glm::vec3(0, 0, 0), glm::vec3(1, 0, 0), glm::vec3(1, 1, 0), glm::vec3(0, 1, 0)})
+      m.positions.push_back(corner + glm::vec3(x, 10, 0));
+    m.triangles.push_back({base, base + 1, base + 2});
+    m.triangles.push_back({base, base + 2, base + 3});
+  };
+  const float offset = 1e-4f;  // B's seam beside A's, within the tolerance
+  m.positions.push_back({0, 0, 0});            // 0: A's first seam vertex
+  m.positions.push_back({0, offset, offset});  // 1: B's
+  for (int i = 0; i < 75; ++i) tile(2.0f * float(i));
+  const uint32_t second = uint32_t(m.positions.size());
+  m.positions.push_back({1, 0, 0});            // A's second seam vertex
+  m.positions.push_back({1, offset, offset});  // B's
+  m.positions.push_back({0.5f, 1, 0});         // A's apex
+  m.positions.push_back({0.5f, -1, 0});        // B's
+  m.triangles.push_back({0, second, second + 2});
+  m.triangles.push_back({1, second + 3, second + 1});
+  for (int i = 75; i < 1100; ++i) tile(2.0f * float(i));  // 4,400 boundary vertices in all
+
+  PrepOptions o;
+  o.grouping = Grouping::kAdaptive;
+  o.join_tolerance = 1e-3;
+  for (unsigned threads : {1u, 2u}) {
+    o.threads = threads;
+    const PreparedMesh p = PrepareMesh(m, o);
+    EXPECT_EQ(p.components, 1102u) << threads;
+    EXPECT_EQ(p.groups.size(), 1101u) << threads;  // A and B joined, the tiles apart
+  }
+}
 
 // --- The tuned PrepareMesh against the reference ------------------------------------------
 
@@ -760,12 +796,14 @@ void ExpectSameAsReference(const Mesh& m, const PrepOptions& o, const std::strin
 void ExpectSameAsReferenceForAllOptions(const Mesh& m, const std::string& what,
                                         std::initializer_list<double> tolerances) {
   for (Grouping grouping : {Grouping::kAdaptive, Grouping::kComponents, Grouping::kSingle})
-    for (double tolerance : tolerances) {
-      PrepOptions o;
-      o.grouping = grouping;
-      o.join_tolerance = tolerance;
-      ExpectSameAsReference(m, o, what);
-    }
+    for (double tolerance : tolerances)
+      for (unsigned threads : {1u, 2u}) {  // two: the join shares its boundary vertices
+        PrepOptions o;
+        o.grouping = grouping;
+        o.join_tolerance = tolerance;
+        o.threads = threads;
+        ExpectSameAsReference(m, o, what + " threads " + std::to_string(threads));
+      }
 }
 
 // A random soup: pieces of the procedural shapes, moved onto a coarse lattice (so that
@@ -897,6 +935,8 @@ TEST(MeshPrepReferenceTest, RandomSoupsMatchTheReference) {
 TEST(MeshPrepReferenceTest, ConstructedMeshesMatchTheReference) {
   ExpectSameAsReferenceForAllOptions(Mesh{}, "empty", {0.0, 1.0});
   ExpectSameAsReferenceForAllOptions(TiledSheet(30), "tiled sheet", {0.0, 1e-3});
+  // 10,000 boundary vertices: the join takes them in two shares on two threads.
+  ExpectSameAsReferenceForAllOptions(TiledSheet(50), "larger tiled sheet", {1e-3});
   ExpectSameAsReferenceForAllOptions(SplitBox(1e-4), "split box", {0.0, 1e-3, 1e-5});
   ExpectSameAsReferenceForAllOptions(Unweld(MakeTorus({0, 0, 0}, 2, 0.5, 24, 12)),
                                      "unwelded torus", {0.0, 0.1});
