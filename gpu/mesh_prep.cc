@@ -316,32 +316,41 @@ class SegmentGrid {
             std::vector<uint32_t>* listing_cell, std::vector<uint32_t>* listing_end) {
     inv_cell_ = 1.0 / cell_;
     for (int k = 0; k < 3; ++k) dims_[k] = uint32_t(std::floor(extent[k] * inv_cell_)) + 1;
-    std::vector<uint32_t> cell_last(size_t(dims_.x) * dims_.y * dims_.z, kNone);
     listing_cell->clear();
     for (uint32_t s = 0; s < segments.size(); ++s) {
       const glm::dvec3 a(positions[segments[s].a]), b(positions[segments[s].b]);
       // Long segments are cut into pieces no longer than a cell so that a diagonal one does
       // not claim the whole cube of cells around it.
-      const int pieces = std::max(1, int(std::ceil(glm::length(b - a) * inv_cell_)));
+      const int pieces = int(std::max<int64_t>(1, CeilToInt(glm::length(b - a) * inv_cell_)));
+      // Pieces of one segment share cells. Their boxes' bounds move one way along each axis
+      // (rounding keeps the order), so a cell in an earlier piece's box is in the previous one's:
+      // skipping those lists each cell once without a stamp per cell (an array the size of the
+      // grid). Listing a cell twice would only repeat candidates, not change a join.
+      glm::uvec3 before_lo(1), before_hi(0);  // the previous piece's cells; none at first
       for (int k = 0; k < pieces; ++k) {
-        const glm::dvec3 p0 = a + (b - a) * (double(k) / pieces);
-        const glm::dvec3 p1 = a + (b - a) * (double(k + 1) / pieces);
+        // Most segments are one piece: no division there (the fractions are exact at the ends).
+        const double t0 = k == 0 ? 0.0 : double(k) / pieces;
+        const double t1 = k + 1 == pieces ? 1.0 : double(k + 1) / pieces;
+        const glm::dvec3 p0 = a + (b - a) * t0;
+        const glm::dvec3 p1 = a + (b - a) * t1;
         const glm::uvec3 lo = CellOf(glm::min(p0, p1) - tolerance);
         const glm::uvec3 hi = CellOf(glm::max(p0, p1) + tolerance);
         for (uint32_t x = lo.x; x <= hi.x; ++x)
           for (uint32_t y = lo.y; y <= hi.y; ++y)
             for (uint32_t z = lo.z; z <= hi.z; ++z) {
-              const uint32_t c = Index({x, y, z});
-              if (cell_last[c] == s) continue;  // pieces of one segment share cells
+              if (x >= before_lo.x && x <= before_hi.x && y >= before_lo.y && y <= before_hi.y &&
+                  z >= before_lo.z && z <= before_hi.z)
+                continue;
               if (listing_cell->size() == max_listings) return false;  // within the reserve
-              cell_last[c] = s;
-              listing_cell->push_back(c);
+              listing_cell->push_back(Index({x, y, z}));
             }
+        before_lo = lo;
+        before_hi = hi;
       }
       (*listing_end)[s] = uint32_t(listing_cell->size());
     }
-    peak_bytes_ = std::max(peak_bytes_, (listing_cell->capacity() + listing_end->capacity() +
-                                         cell_last.capacity()) * sizeof(uint32_t));
+    peak_bytes_ = std::max(peak_bytes_, (listing_cell->capacity() + listing_end->capacity()) *
+                                            sizeof(uint32_t));
     return true;
   }
 
