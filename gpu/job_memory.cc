@@ -67,10 +67,10 @@ uint64_t EstimateSeamBytes(uint64_t boundary_edges, size_t vertices, size_t tria
   // and every mesh measured kept under one unmatched pair a boundary vertex; the first 64k pairs
   // before any compaction, in each of the two threads' shares). Per vertex a flag and its
   // component; per triangle (a component at most) the join's own union-find and numbering, and
-  // for each share the vertex each component was last paired with.
+  // for each of two shares its union-find and the vertex each component was last paired with.
   const double per_edge = 12.0 + 8.0 + 132.0 + 64.0;
   return uint64_t(per_edge * double(boundary_edges) + 5.0 * double(vertices) +
-                  20.0 * double(triangles) + (4 << 20));
+                  28.0 * double(triangles) + (4 << 20));
 }
 
 uint64_t EstimatePrepBytes(const Mesh& mesh, const VoxelizeOptions& options) {

@@ -376,38 +376,39 @@ class SegmentGrid {
 };
 
 // Pairs (component of a boundary vertex, other component whose boundary it lies near), each
-// from a distinct vertex of one share of the boundary vertices. Pairs seen twice or more are
-// `joined`; pairs seen once are kept until the end, and the list is compacted when it has
+// from a distinct vertex of one share of the boundary vertices; joins in `joined` the pairs seen
+// twice or more. Pairs seen once are kept until the end, and the list is compacted when it has
 // doubled: a crowd of open pieces in one place then costs its distinct pairs, not one entry per
 // vertex and neighbor.
 class NearPairs {
  public:
+  explicit NearPairs(UnionFind& joined) : joined_(joined) {}
   void Add(uint32_t own, uint32_t other) {
     pairs_.push_back(uint64_t(own) << 32 | other);
     if (pairs_.size() >= 2 * std::max<size_t>(compacted_, 1 << 16)) Compact();
   }
   void Compact() {
-    peak_bytes_ = std::max(peak_bytes_, (pairs_.capacity() + joined_.capacity()) * sizeof(uint64_t));
+    peak_bytes_ = std::max(peak_bytes_, pairs_.capacity() * sizeof(uint64_t));
     std::sort(pairs_.begin(), pairs_.end());
     size_t kept = 0;
     for (size_t i = 0; i < pairs_.size();) {
       size_t j = i;
       while (j < pairs_.size() && pairs_[j] == pairs_[i]) ++j;
-      if (j - i >= 2) joined_.push_back(pairs_[i]);
+      if (j - i >= 2) joined_.Union(uint32_t(pairs_[i] >> 32), uint32_t(pairs_[i]));
       else pairs_[kept++] = pairs_[i];
       i = j;
     }
     pairs_.resize(kept);
     compacted_ = kept;
   }
-  // After Compact: the pairs seen once, ascending, and those seen twice or more.
+  // After Compact: the pairs seen once, ascending.
   const std::vector<uint64_t>& singles() const { return pairs_; }
-  const std::vector<uint64_t>& joined() const { return joined_; }
-  // The most bytes the lists held.
+  // The most bytes the list held.
   size_t peak_bytes() const { return peak_bytes_; }
 
  private:
-  std::vector<uint64_t> pairs_, joined_;
+  UnionFind& joined_;
+  std::vector<uint64_t> pairs_;
   size_t compacted_ = 0;
   size_t peak_bytes_ = 0;
 };
@@ -415,8 +416,8 @@ class NearPairs {
 // Joins open components whose boundaries run along each other: at least two distinct boundary
 // vertices of one lie within `tolerance` of the other's boundary edges. Two, because pieces
 // that merely touch at a corner share one point and are separate surfaces. The boundary
-// vertices are shared among up to two of `threads` threads, each with its own pairs; the joins do not
-// depend on how (a union-find's sets do not depend on the order of the unions). Returns the
+// vertices are shared among up to two of `threads` threads, each with its own pairs; the joins
+// do not depend on how. Returns the
 // most bytes it held at once, about (PreparedMesh::seam_bytes). Sets *stopped, and joins nothing
 // more, when `stop` (may be null) says so.
 size_t JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& odd_edges,
@@ -452,14 +453,21 @@ size_t JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint
   constexpr unsigned kMaxShares = 2;
   const unsigned shares = unsigned(std::clamp<size_t>(boundary_vertices.size() / kVerticesPerShare,
                                                       1, std::clamp(threads, 1u, kMaxShares)));
+  // Two shares join into union-finds of their own (a union-find is not for two threads), merged
+  // at the end; one joins into `components` directly.
+  std::vector<UnionFind> share_joins;
+  if (shares > 1) share_joins.assign(shares, UnionFind(components.size()));
   struct Share {
+    explicit Share(UnionFind& joined) : pairs(joined) {}
     NearPairs pairs;
     // The last boundary vertex each component was paired with: a vertex among many open
     // pieces has as many candidates, and a list of those seen made that quadratic.
     std::vector<uint32_t> paired_with;
     bool stopped = false;
   };
-  std::vector<Share> share(shares);
+  std::vector<Share> share;
+  share.reserve(shares);
+  for (unsigned k = 0; k < shares; ++k) share.emplace_back(shares > 1 ? share_joins[k] : components);
   // Shares take turns by blocks: the crowded places of a boundary lie anywhere in vertex order
   // (2CylinderEngine's first half took a fifth of the time).
   constexpr size_t kBlock = 256;
@@ -492,17 +500,22 @@ size_t JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint
     mine.pairs.Compact();
   });
 
-  // Pairs seen twice within a share join; so do pairs seen once in each of two shares (their
-  // vertices differ: the shares do not overlap).
+  // Pairs seen twice within a share joined there; so do pairs seen once in each of two shares
+  // (their vertices differ: the shares do not overlap). A union-find's sets do not depend on
+  // the order of the unions, so neither do the joins.
   size_t pair_bytes = 0, singles = 0;
   for (Share& mine : share) {
     if (mine.stopped) {
       *stopped = true;
       return 0;
     }
-    for (uint64_t pair : mine.pairs.joined()) components.Union(uint32_t(pair >> 32), uint32_t(pair));
     pair_bytes += mine.pairs.peak_bytes() + mine.paired_with.capacity() * sizeof(uint32_t);
     singles += mine.pairs.singles().size();
+  }
+  for (UnionFind& joins : share_joins) {
+    pair_bytes += joins.size() * sizeof(uint32_t);
+    for (uint32_t c = 0; c < joins.size(); ++c)
+      if (const uint32_t root = joins.Find(c); root != c) components.Union(c, root);
   }
   if (shares > 1) {
     std::vector<uint64_t> all;

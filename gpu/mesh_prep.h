@@ -30,7 +30,8 @@ struct PrepOptions {
   unsigned threads = 1;
   // Asked between stages and every few thousand boundary vertices of the join of open pieces
   // (whose queries grow with how crowded the pieces are): true ends the preparation early,
-  // with PreparedMesh::stopped set. Null: never.
+  // with PreparedMesh::stopped set. Null: never. With threads > 1 it may be asked from two
+  // threads at once (the join's shares).
   std::function<bool()> stop;
 };
 
