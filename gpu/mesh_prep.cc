@@ -417,9 +417,8 @@ class NearPairs {
 // vertices of one lie within `tolerance` of the other's boundary edges. Two, because pieces
 // that merely touch at a corner share one point and are separate surfaces. The boundary
 // vertices are shared among up to two of `threads` threads, each with its own pairs; the joins
-// do not depend on how. Returns the
-// most bytes it held at once, about (PreparedMesh::seam_bytes). Sets *stopped, and joins nothing
-// more, when `stop` (may be null) says so.
+// do not depend on how. Returns the most bytes it held at once, about (PreparedMesh::seam_bytes).
+// Sets *stopped, and joins nothing more, when `stop` (may be null) says so.
 size_t JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint64_t>& odd_edges,
                  const std::vector<uint32_t>& vertex_component, double tolerance,
                  const std::function<bool()>& stop, unsigned threads, UnionFind& components,
