@@ -466,7 +466,8 @@ size_t JoinSeams(const std::vector<glm::vec3>& positions, const std::vector<uint
   };
   std::vector<Share> share;
   share.reserve(shares);
-  for (unsigned k = 0; k < shares; ++k) share.emplace_back(shares > 1 ? share_joins[k] : components);
+  for (unsigned k = 0; k < shares; ++k)
+    share.emplace_back(shares > 1 ? share_joins[k] : components);
   // Shares take turns by blocks: the crowded places of a boundary lie anywhere in vertex order
   // (2CylinderEngine's first half took a fifth of the time).
   constexpr size_t kBlock = 256;

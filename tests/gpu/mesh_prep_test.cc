@@ -728,7 +728,8 @@ TEST(MeshPrepTest, SeamVerticesInDifferentSharesStillJoin) {
   Mesh m;
   auto tile = [&](float x) {
     const uint32_t base = uint32_t(m.positions.size());
-    for (glm::vec3 corner : {glm::vec3(0, 0, 0), glm::vec3(1, 0, 0), glm::vec3(1, 1, 0), glm::vec3(0, 1, 0)})
+    for (glm::vec3 corner :
+         {glm::vec3(0, 0, 0), glm::vec3(1, 0, 0), glm::vec3(1, 1, 0), glm::vec3(0, 1, 0)})
       m.positions.push_back(corner + glm::vec3(x, 10, 0));
     m.triangles.push_back({base, base + 1, base + 2});
     m.triangles.push_back({base, base + 2, base + 3});
