@@ -7,6 +7,7 @@ add_library(voxel_common STATIC
   mesh.cc
   rle.cc
   status.cc
+  uv_sphere.cc
 )
 # The wire's crc32 by ISA-L (libisal-dev): zlib's values, several times faster (rle.cc).
 target_link_libraries(voxel_common PUBLIC glm::glm nlohmann_json::nlohmann_json PRIVATE PkgConfig::ISAL)

@@ -1,5 +1,5 @@
 # Mesh preparation (weld, groups) alone, without GL: the client checks upload encodings with it.
-add_library(voxel_mesh_prep STATIC mesh_prep.cc)
+add_library(voxel_mesh_prep STATIC mesh_prep.cc parallel_for.cc)
 target_link_libraries(voxel_mesh_prep PUBLIC voxel_common Threads::Threads)
 
 # The engine: what both backends share here (pass planning, grid space, the vote, the context

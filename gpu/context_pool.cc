@@ -193,6 +193,18 @@ Status ContextPool::Build(size_t index, std::unique_ptr<Voxelizer>* voxelizer, b
     status = Internal("context pool: make_backend returned no backend");
   } else {
     built = std::make_unique<Voxelizer>(std::move(backend).value());
+    if (options_.warm_up) {
+      Status warmed;
+      try {
+        warmed = options_.warm_up(*built);
+      } catch (const std::exception& e) {
+        warmed = Internal(std::string("context pool: warm-up threw: ") + e.what());
+      }
+      if (warmed.code() == StatusCode::kUnavailable) {
+        status = warmed;
+        built.reset();
+      }
+    }
   }
   const std::string renderer =
       built ? built->backend().Name() : "unavailable: " + status.ToString();

@@ -6,7 +6,8 @@
 // on its worker's thread, and callers never touch it; they lease it through a job instead.
 //
 // Lifecycle of a worker's backend:
-//  - Built on the worker's own thread when the pool starts (CreateBackend or make_backend).
+//  - Built on the worker's own thread when the pool starts (CreateBackend or make_backend),
+//    then warmed up (warm_up) before the worker takes a job or, the first time, Create returns.
 //  - A job that returns UNAVAILABLE (the GL path's answer to GL_OUT_OF_MEMORY, an incomplete
 //    framebuffer or a lost context) marks the context suspect: the worker destroys it and
 //    builds a fresh one before it takes another job. The failed job still gets UNAVAILABLE;
@@ -52,6 +53,11 @@ struct ContextPoolOptions {
   // and rebuild: tests inject failing backends through it. Called concurrently from several
   // workers, so it must be thread-safe.
   BackendMaker make_backend;
+  // When set, run on the worker's thread after each build and rebuild of its backend, before
+  // the worker takes jobs (a first job that finds what later jobs find: server/worker_warmup.h).
+  // UNAVAILABLE counts as a failed build; any other error is the warm-up's own to report, and
+  // the worker serves. Called concurrently from several workers.
+  std::function<Status(Voxelizer&)> warm_up;
 };
 
 class ContextPool {

@@ -3,6 +3,11 @@
 // The helpers are kept per calling thread (a server worker, the CLI's main thread) and reused by
 // every later call from it: a small job makes about ten parallel loops, and starting their
 // threads anew each time was a tenth of such a job (docs/benchmarks.md).
+//
+// A helper woken onto the caller's CPU moves off it: Linux places a wakee beside its waker when
+// no CPU looks idle at that instant (in a server, the client or a gRPC thread was still running
+// on the other one), and then keeps both there while they are cache-hot, so a two-thread loop
+// ran on one core for up to 50 ms (docs/benchmarks.md, "Helpers woken onto the caller's CPU").
 #pragma once
 
 #include <algorithm>
@@ -15,6 +20,13 @@
 #include <vector>
 
 namespace voxel::gpu {
+
+// The CPU the calling thread runs on, or -1 where that cannot be asked.
+int CurrentCpu();
+// When the calling thread runs on `cpu` and may run elsewhere, moves it to one of its other
+// allowed CPUs, then allows `cpu` again (the scheduler may bring it back later, as it would any
+// thread). Costs two sched_setaffinity calls; does nothing when `cpu` is not the current one.
+void LeaveCpu(int cpu);
 
 // Helper threads of one calling thread. Run(count, task) calls task(0) on the caller and
 // task(1) ... task(count - 1) each on its own helper, all at once (tasks may wait on each
@@ -59,6 +71,7 @@ class ChunkPool {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       task_ = &task;
+      caller_cpu_ = CurrentCpu();
       count_ = count;
       pending_ = count - 1;
       ++generation_;
@@ -81,6 +94,7 @@ class ChunkPool {
     uint64_t seen = 0;
     for (;;) {
       const std::function<void(size_t)>* task;
+      int caller_cpu;
       {
         std::unique_lock<std::mutex> lock(mutex_);
         work_.wait(lock, [&] { return stop_ || generation_ != seen; });
@@ -88,7 +102,9 @@ class ChunkPool {
         seen = generation_;
         if (index >= count_) continue;
         task = task_;
+        caller_cpu = caller_cpu_;
       }
+      LeaveCpu(caller_cpu);
       (*task)(index);
       bool last;
       {
@@ -103,6 +119,7 @@ class ChunkPool {
   std::condition_variable work_, done_;
   std::vector<std::thread> threads_;
   const std::function<void(size_t)>* task_ = nullptr;
+  int caller_cpu_ = -1;  // where the caller ran when it started the tasks
   size_t count_ = 0, pending_ = 0;
   uint64_t generation_ = 0;
   bool stop_ = false;

@@ -23,6 +23,7 @@ add_library(voxel_server STATIC
   upload_watchdog.cc
   voxelize_call.cc
   wire_options.cc
+  worker_warmup.cc
 )
 target_link_libraries(voxel_server PUBLIC
   voxel_engine voxel_proto voxel_rpc voxel_draco_codec gRPC::grpc++ gRPC::grpc++_reflection

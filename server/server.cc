@@ -9,6 +9,7 @@
 
 #include "server/server_credentials.h"
 #include "server/slab_chunker.h"
+#include "server/worker_warmup.h"
 
 #ifndef VOXEL_VERSION
 #define VOXEL_VERSION "unknown"
@@ -31,11 +32,25 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
     ASSIGN_OR_RETURN(server->tokens_, BearerTokens::Load(config.auth_token_file));
   }
 
+  // What each worker may keep between jobs (warm buffers), set aside from the budget: up to
+  // kWorkerKeptBytes each, and never more than a quarter of the budget over all workers.
+  const uint64_t kept_per_worker =
+      std::min(gpu::kWorkerKeptBytes, config.memory_budget_bytes / (4 * std::max<size_t>(1, config.workers)));
+  const unsigned cpu_threads = config.backend.cpu_threads != 0
+                                   ? unsigned(config.backend.cpu_threads)
+                                   : std::max(1u, std::thread::hardware_concurrency());
+
   gpu::ContextPoolOptions pool_options;
   pool_options.workers = config.workers;
   pool_options.backend = config.backend;
   const bool own_backends = !hooks.make_backend;
   pool_options.make_backend = std::move(hooks.make_backend);
+  WarmupOptions warmup;
+  warmup.resolution = std::min(config.warmup_resolution, config.max_resolution);
+  warmup.keep_bytes = kept_per_worker;
+  warmup.cpu_sweep = config.backend.cpu_sweep;
+  warmup.cpu_threads = cpu_threads;
+  pool_options.warm_up = MakeWorkerWarmup(warmup);
   ASSIGN_OR_RETURN(server->pool_, gpu::ContextPool::Create(pool_options));
   std::string devices;
   for (const std::string& renderer : server->pool_->Renderers())
@@ -46,10 +61,6 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   admission.queue_capacity = config.queue_capacity;
   admission.workers = config.workers;
   admission.memory_budget_bytes = config.memory_budget_bytes;
-  // What each worker may keep between jobs (warm buffers), set aside from the budget: up to
-  // kWorkerKeptBytes each, and never more than a quarter of the budget over all workers.
-  const uint64_t kept_per_worker =
-      std::min(gpu::kWorkerKeptBytes, config.memory_budget_bytes / (4 * std::max<size_t>(1, config.workers)));
   admission.kept_bytes = kept_per_worker * config.workers;
   server->queue_ = std::make_unique<JobQueue>(admission);
   server->uploads_ = std::make_unique<UploadWatchdog>(config.upload_idle_timeout);
@@ -75,9 +86,7 @@ StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config, Serv
   state.engine_memory.sweep =
       own_backends && config.backend.cpu_sweep &&
       std::all_of(renderers.begin(), renderers.end(), [](const std::string& r) { return r == "cpu"; });
-  state.engine_memory.threads = config.backend.cpu_threads != 0
-                                    ? unsigned(config.backend.cpu_threads)
-                                    : std::max(1u, std::thread::hardware_concurrency());
+  state.engine_memory.threads = cpu_threads;
   state.pool = server->pool_.get();
   state.queue = server->queue_.get();
   state.calls = &server->calls_;

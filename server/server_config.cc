@@ -297,6 +297,11 @@ Flags::Flags(ServerConfig* config) : config_(config) {
   app_.add_option("--cpu-threads", c.backend.cpu_threads,
                   "CPU backend threads per worker; 0 = all cores")
       ->type_name("N")->transform(Unsigned(0, 1024))->default_str(count(c.backend.cpu_threads));
+  app_.add_option("--warmup-resolution", c.warmup_resolution,
+                  "before serving, each worker voxelizes a built-in sphere at up to\n"
+                  "N^3 (halved until it fits what a worker keeps between jobs), so\n"
+                  "that the first client's job runs as warm as later ones; 0: none")
+      ->type_name("N")->transform(Unsigned(0, 65535))->default_str(count(c.warmup_resolution));
 
   group("Limits (a request over one is refused)");
   app_.add_option("--max-upload-bytes", c.max_upload_bytes, "Draco bytes per request")

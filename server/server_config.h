@@ -45,6 +45,10 @@ struct ServerConfig {
 
   // On SIGTERM/SIGINT: how long in-flight calls may take before they are cancelled.
   std::chrono::milliseconds drain_timeout{30'000};
+  // Before serving (and after a lost context is rebuilt) each worker voxelizes a built-in
+  // sphere at up to this resolution, fitted to what it keeps between jobs (worker_warmup.h);
+  // 0: none.
+  uint32_t warmup_resolution = 1024;
   // A reply's encoded runs a worker may queue ahead of its client, and how long a worker waits
   // on a client that reads nothing while that buffer is full (server/slab_stream.h).
   uint64_t reply_buffer_bytes = uint64_t(64) << 20;

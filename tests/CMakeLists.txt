@@ -95,6 +95,7 @@ add_executable(engine_tests
   gpu/context_pool_test.cc
   gpu/cpu/crossing_sweep_test.cc
   gpu/job_memory_test.cc
+  gpu/parallel_for_test.cc
   gpu/voxelizer_test.cc
 )
 target_link_libraries(engine_tests PRIVATE voxel_engine voxel_io voxel_test_shapes GTest::gtest_main)
@@ -132,6 +133,7 @@ add_executable(server_tests
   server/slab_stream_test.cc
   server/split_job_test.cc
   server/voxelize_service_test.cc
+  server/worker_warmup_test.cc
 )
 # draco::draco directly: the tests encode their meshes (and point clouds) themselves.
 target_link_libraries(server_tests PRIVATE voxel_server voxel_client voxel_load voxel_test_shapes voxel_draco_codec draco::draco GTest::gtest_main)

@@ -361,5 +361,54 @@ TEST(ContextPoolTest, WorkerInfosCountTheJobsEachWorkerTook) {
   EXPECT_EQ(workers[0].jobs, 3u);
 }
 
+// The warm-up runs on each worker's own thread after its build, before Create returns and
+// before the worker takes a job, and again after a rebuild; it is not counted as a job.
+TEST(ContextPoolTest, WarmUpRunsOnEveryWorkerBeforeCreateReturnsAndAfterEachRebuild) {
+  auto warmed = std::make_shared<std::atomic<int>>(0);
+  ContextPoolOptions options = CpuPool(2);
+  options.warm_up = [warmed](Voxelizer&) {
+    std::this_thread::sleep_for(20ms);  // a slow warm-up must still finish before Create returns
+    warmed->fetch_add(1);
+    return Status::Ok();
+  };
+  std::unique_ptr<ContextPool> pool = CreateOrDie(options);
+  ASSERT_TRUE(pool);
+  EXPECT_EQ(warmed->load(), 2) << "one warm-up per worker, all done when Create returns";
+  for (const ContextPool::WorkerInfo& worker : pool->WorkerInfos()) EXPECT_EQ(worker.jobs, 0u);
+
+  // One worker, so that the next job waits for the rebuild.
+  warmed->store(0);
+  options.workers = 1;
+  pool = CreateOrDie(options);
+  ASSERT_TRUE(pool);
+  ASSERT_EQ(warmed->load(), 1);
+  auto lost = pool->Lease([](Voxelizer&) { return Unavailable("injected lost context"); });
+  EXPECT_EQ(GetOrDie(lost, "lost context").code(), StatusCode::kUnavailable);
+  const PoolJob job = AnalyticPoolJobs()[0];
+  auto next = pool->Submit(job.mesh, job.grid, job.options);
+  ASSERT_TRUE(GetOrDie(next, "job after rebuild").ok());
+  EXPECT_EQ(pool->rebuilds(), 1u);
+  EXPECT_EQ(warmed->load(), 2) << "the rebuilt backend is warmed up too";
+}
+
+TEST(ContextPoolTest, WarmUpUnavailableFailsTheBuildAndOtherErrorsLetTheWorkerServe) {
+  ContextPoolOptions options = CpuPool(1);
+  options.warm_up = [](Voxelizer&) { return Unavailable("injected: context lost in warm-up"); };
+  StatusOr<std::unique_ptr<ContextPool>> failed = ContextPool::Create(options);
+  ASSERT_FALSE(failed.ok());
+  EXPECT_EQ(failed.status().code(), StatusCode::kUnavailable);
+  EXPECT_NE(failed.status().message().find("context lost in warm-up"), std::string::npos)
+      << failed.status().ToString();
+
+  options.warm_up = [](Voxelizer&) -> Status { throw std::runtime_error("warm-up threw"); };
+  std::unique_ptr<ContextPool> pool = CreateOrDie(options);
+  ASSERT_TRUE(pool);
+  const PoolJob job = AnalyticPoolJobs()[0];
+  auto served = pool->Submit(job.mesh, job.grid, job.options);
+  StatusOr<VoxelizeResult> result = GetOrDie(served, "job after a failed warm-up");
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_TRUE(result->volume == testing::RunCpu(*job.mesh, job.grid, job.options));
+}
+
 }  // namespace
 }  // namespace voxel::gpu

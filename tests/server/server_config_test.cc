@@ -272,7 +272,8 @@ TEST(ServerConfigFileTest, EveryLayerIsCheckedEvenWhereALaterOneOverridesIt) {
 std::string Fields(const ServerConfig& c) {
   std::ostringstream out;
   out << c.listen << " " << c.workers << " " << c.queue_capacity << " " << int(c.backend.kind)
-      << " " << c.backend.egl_device << " " << c.backend.cpu_threads << " " << c.max_upload_bytes << " "
+      << " " << c.backend.egl_device << " " << c.backend.cpu_threads << " " << c.warmup_resolution
+      << " " << c.max_upload_bytes << " "
       << c.max_resolution << " " << c.max_voxels << " " << c.max_triangles << " "
       << c.memory_budget_bytes << " " << c.drain_timeout.count() << " " << c.log_level << " "
       << int(c.log_format) << " " << c.port_file << " " << c.metrics_listen << " " << c.tls.cert
@@ -287,7 +288,8 @@ TEST(ServerConfigFileTest, PrintedSettingsReadBackToTheSameConfig) {
   ASSERT_TRUE(defaults.ok());
   StatusOr<ServerConfig> custom = ParseServerConfig(
       {"--listen=127.0.0.1:0", "--workers=7", "--queue-capacity=0", "--backend=gl",
-       "--egl-device=1", "--cpu-threads=3", "--max-upload-bytes=1000", "--max-resolution=512",
+       "--egl-device=1", "--cpu-threads=3", "--warmup-resolution=0", "--max-upload-bytes=1000",
+       "--max-resolution=512",
        "--max-voxels=123456789", "--max-triangles=42", "--memory-budget-bytes=3M",
        "--drain-timeout-ms=0", "--log-level=trace", "--log-format=json", "--port-file=/tmp/p",
        "--metrics-listen=0.0.0.0:9090", "--tls-cert=/c.pem", "--tls-key=/k.pem",
@@ -335,6 +337,7 @@ TEST(ServerConfigTest, ErrorMessagesSayWhatIsAccepted) {
       {"--max-voxels=0", "--max-voxels: needs an integer >= 1, got '0'"},
       {"--max-resolution=65536", "--max-resolution: needs an integer in [1, 65535], got '65536'"},
       {"--cpu-threads=1025", "--cpu-threads: needs an integer in [0, 1024]"},
+      {"--warmup-resolution=65536", "--warmup-resolution: needs an integer in [0, 65535]"},
       {"--backend=vulkan", "--backend: must be auto, gl or cpu, got 'vulkan'"},
       {"--log-level=loud", "--log-level: must be trace, debug, info, warn, error, critical or off"},
       {"--log-format=xml", "--log-format: must be text or json, got 'xml'"},
@@ -441,7 +444,7 @@ TEST(ServerConfigTest, UsageListsEveryFlagWithItsDefault) {
           << key << " = " << value << "\n" << usage;
     }
   }
-  EXPECT_EQ(listed, 27);
+  EXPECT_EQ(listed, 28);
   for (const char* text : {"\n  -h, --help ", "\n  --config FILE ", "\n  --print-config ",
                            "VOXELIZER_<FLAG>", "each overriding the one before"})
     EXPECT_NE(usage.find(text), std::string::npos) << text << "\n" << usage;

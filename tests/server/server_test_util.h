@@ -171,6 +171,8 @@ inline ServerConfig TestConfig(size_t workers = 2, size_t queue_capacity = 16) {
   config.queue_capacity = queue_capacity;
   config.backend.kind = gpu::BackendKind::kCpu;
   config.backend.cpu_threads = 1;
+  // Tests start hundreds of servers; the warm-up has tests of its own (worker_warmup_test.cc).
+  config.warmup_resolution = 0;
   return config;
 }
 

@@ -7,6 +7,7 @@
 #include <glm/vec3.hpp>
 
 #include "common/mesh.h"
+#include "common/uv_sphere.h"  // MakeUvSphere
 
 namespace voxel {
 
@@ -17,10 +18,6 @@ enum class BoxFace : int { kMinX = 0, kMaxX, kMinY, kMaxY, kMinZ, kMaxZ };
 
 // The box less one face (2 triangles): an open cube with a square hole.
 Mesh MakeBoxWithoutFace(const glm::dvec3& min, const glm::dvec3& max, BoxFace face);
-
-// Poles are single vertices; `segments` around z (>= 3), `rings` from pole to pole (>= 2).
-// 2 * segments * (rings - 1) triangles.
-Mesh MakeUvSphere(const glm::dvec3& center, double radius, uint32_t segments, uint32_t rings);
 
 // Axis along z; `segments` around the axis, `sides` around the tube (both >= 3).
 // 2 * segments * sides triangles.
