@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <glm/common.hpp>
+#include <glm/ext/vector_int3_sized.hpp>
 
 #include "gpu/grid_space.h"
 #include "gpu/mesh_prep.h"
@@ -158,7 +159,8 @@ uint64_t EstimateJobBytes(const Mesh& mesh, const Grid& grid, const VoxelizeOpti
   // winding vote narrows the runs.
   const bool together = three_axes && !winding;
   const double yz_columns = kBytesPerColumn * (w.z * w.x + w.x * w.y + 2);
-  double bytes = prep;
+  // The sweep's snapped corners, one per position.
+  double bytes = prep + double(mesh.positions.size()) * sizeof(glm::i64vec3);
   if (engine.run_crossings == 0 || yz <= double(engine.run_crossings)) {
     // One run: every axis's crossings at once.
     const double unsorted = together ? double(c[0] + c[1] + c[2]) : double(std::max({c[0], c[1], c[2]}));

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include <glm/ext/vector_int3_sized.hpp>
 #include <glm/vec3.hpp>
 
 #include "common/bit_volume.h"
@@ -35,6 +36,14 @@ struct SnappedTriangle {
 // stack and read back as wider loads stalls store forwarding on every triangle.
 template <typename Vec>
 SnappedTriangle SnapTriangle(const Vec& p0, const Vec& p1, const Vec& p2, int subpixel_bits,
+                             const glm::uvec3& dims);
+// The same from corners snapped already (SnapCorner): a vertex is a corner of about six
+// triangles, so a job over many snaps each vertex once instead (its snapping was half of
+// SnapTriangle's time on 2CylinderEngine).
+inline glm::i64vec3 SnapCorner(const glm::dvec3& p, int subpixel_bits);
+template <typename Vec>
+SnappedTriangle SnapTriangle(const Vec& p0, const Vec& p1, const Vec& p2, const glm::i64vec3& s0,
+                             const glm::i64vec3& s1, const glm::i64vec3& s2, int subpixel_bits,
                              const glm::uvec3& dims);
 
 // Whether the triangle's snapped box holds a column center of `axis` (if not, it covers none).

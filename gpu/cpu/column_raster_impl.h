@@ -15,25 +15,53 @@ namespace voxel::gpu {
 // exactly by gl_vs_cpu_gl_test). On a square it makes [min, max) of both plane axes inside.
 inline bool EdgeOwnsTies(int64_t dx, int64_t dy) { return dy < 0 || (dy == 0 && dx > 0); }
 
+// The centers [first, last] each coordinate's snapped extent holds, within dims.
+inline void SnappedExtent(int subpixel_bits, const glm::uvec3& dims, SnappedTriangle* t) {
+  // Pixel centers (i + 0.5) in subpixel units are one * i + half; an arithmetic shift floors.
+  const int64_t one = int64_t(1) << subpixel_bits, half = one / 2;
+  for (int k = 0; k < 3; ++k) {
+    const int64_t lo = std::min({t->s[0][k], t->s[1][k], t->s[2][k]});
+    const int64_t hi = std::max({t->s[0][k], t->s[1][k], t->s[2][k]});
+    t->first[k] = std::max<int64_t>(0, (lo - half + one - 1) >> subpixel_bits);
+    t->last[k] = std::min<int64_t>(int64_t(dims[k]) - 1, (hi - half) >> subpixel_bits);
+  }
+}
+
 template <typename Vec>
 SnappedTriangle SnapTriangle(const Vec& p0, const Vec& p1, const Vec& p2, int subpixel_bits,
                              const glm::uvec3& dims) {
   const double scale = double(int64_t(1) << subpixel_bits);
-  // Pixel centers (i + 0.5) in subpixel units are one * i + half; an arithmetic shift floors.
-  const int64_t half = int64_t(scale) / 2, one = int64_t(scale);
   SnappedTriangle t;
   for (int k = 0; k < 3; ++k) {
     t.p[0][k] = double(p0[k]);
     t.p[1][k] = double(p1[k]);
     t.p[2][k] = double(p2[k]);
   }
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < 3; ++k)
     for (int c = 0; c < 3; ++c) t.s[c][k] = SnapToSubpixel(t.p[c][k], scale);
-    const int64_t lo = std::min({t.s[0][k], t.s[1][k], t.s[2][k]});
-    const int64_t hi = std::max({t.s[0][k], t.s[1][k], t.s[2][k]});
-    t.first[k] = std::max<int64_t>(0, (lo - half + one - 1) >> subpixel_bits);
-    t.last[k] = std::min<int64_t>(int64_t(dims[k]) - 1, (hi - half) >> subpixel_bits);
+  SnappedExtent(subpixel_bits, dims, &t);
+  return t;
+}
+
+inline glm::i64vec3 SnapCorner(const glm::dvec3& p, int subpixel_bits) {
+  const double scale = double(int64_t(1) << subpixel_bits);
+  return {SnapToSubpixel(p.x, scale), SnapToSubpixel(p.y, scale), SnapToSubpixel(p.z, scale)};
+}
+
+template <typename Vec>
+SnappedTriangle SnapTriangle(const Vec& p0, const Vec& p1, const Vec& p2, const glm::i64vec3& s0,
+                             const glm::i64vec3& s1, const glm::i64vec3& s2, int subpixel_bits,
+                             const glm::uvec3& dims) {
+  SnappedTriangle t;
+  for (int k = 0; k < 3; ++k) {
+    t.p[0][k] = double(p0[k]);
+    t.p[1][k] = double(p1[k]);
+    t.p[2][k] = double(p2[k]);
+    t.s[0][k] = s0[k];
+    t.s[1][k] = s1[k];
+    t.s[2][k] = s2[k];
   }
+  SnappedExtent(subpixel_bits, dims, &t);
   return t;
 }
 

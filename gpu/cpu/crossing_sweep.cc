@@ -76,10 +76,18 @@ using KeyedParts = std::vector<BigVector<KeyedCrossing>>;  // per thread, before
 struct JobTables {
   std::vector<uint32_t> group_of_triangle;
   std::vector<uint32_t> pass_of_group;
+  std::vector<glm::i64vec3> snapped;  // each position snapped once (SnapCorner)
 };
 
-JobTables MakeJobTables(const PreparedMesh& mesh, const PassPlan& plan) {
+JobTables MakeJobTables(const SweepInput& in) {
+  const PreparedMesh& mesh = *in.mesh;
+  const PassPlan& plan = *in.plan;
   JobTables tables;
+  const std::vector<glm::dvec3>& positions = *in.positions;
+  tables.snapped.resize(positions.size());
+  ParallelFor(positions.size(), in.threads, [&](size_t b, size_t e) {
+    for (size_t v = b; v < e; ++v) tables.snapped[v] = SnapCorner(positions[v], in.subpixel_bits);
+  });
   tables.group_of_triangle.resize(mesh.triangles.size());
   for (uint32_t g = 0; g < mesh.groups.size(); ++g) {
     const Group& group = mesh.groups[g];
@@ -267,7 +275,9 @@ Status RasterizeCrossings(const SweepInput& in, const JobTables& tables, bool sp
         const glm::dvec3 p[3] = {p0, p1, p2};
         visit(chunk, t, p);
       }
-      const SnappedTriangle snapped = SnapTriangle(p0, p1, p2, in.subpixel_bits, dims);
+      const SnappedTriangle snapped =
+          SnapTriangle(p0, p1, p2, tables.snapped[tri[0]], tables.snapped[tri[1]],
+                       tables.snapped[tri[2]], in.subpixel_bits, dims);
       bool yz_reached = false;  // the triangle's box holds Y or Z columns
       // One axis, known at compile time.
       auto rasterize = [&](auto along, const AxisSetup& s, BigVector<KeyedCrossing>& part) {
@@ -874,7 +884,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   SweepWorkspace::Buffers& buffers = *workspace->buffers;
   buffers.peak = buffers.Bytes();
 
-  const JobTables tables = MakeJobTables(*in.mesh, plan);
+  const JobTables tables = MakeJobTables(in);
 
   // Y and Z crossings are collected a run of slabs at a time, so that a huge grid holds only a
   // run's; the X columns run through every slab and are collected whole, first. On a job whose
@@ -1223,7 +1233,7 @@ Status RefineSolidByWinding(const SweepInput& in, const std::array<const BitVolu
       for (size_t w = 0; w < rw; ++w) any |= u[w] != 0;
     }
   if (!any) return Status::Ok();
-  JobTables tables = MakeJobTables(*in.mesh, *in.plan);
+  JobTables tables = MakeJobTables(in);
   AxisCrossings y_axis;
   KeyedParts parts;
   RETURN_IF_ERROR(CollectCrossings(in, tables, 1, /*split_open=*/true, nullptr,

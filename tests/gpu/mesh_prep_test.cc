@@ -945,6 +945,12 @@ TEST(MeshPrepReferenceTest, ConstructedMeshesMatchTheReference) {
       Concat({MakeIcosphere({0, 0, 0}, 1, 3), MakeBoxWithoutFace({0.5, 0, 0}, {2, 1, 1}, BoxFace::kMinX),
               MakeBoxWithoutFace({2, 0, 0}, {3, 1, 1}, BoxFace::kMaxX)}),
       "mixed", {0.0, 1e-3, 0.2});
+  // Over 32,768 triangles, so that two threads find the boundary edges beside the components.
+  auto sphere = [](double x) { return MakeUvSphere({x, 0, 0}, 1, 64, 32); };
+  ExpectSameAsReferenceForAllOptions(
+      Concat({sphere(0), sphere(3), sphere(6), sphere(9), sphere(12), sphere(15), sphere(18),
+              sphere(21), sphere(24), MakeBoxWithoutFace({0, 3, 0}, {1, 4, 1}, BoxFace::kMinX)}),
+      "nine spheres and an open box", {0.0, 0.2});
 }
 
 // Minimal OBJ reader (v and f lines; f with any of v, v/t, v//n, v/t/n and negative indices,
