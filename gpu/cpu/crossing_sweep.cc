@@ -916,6 +916,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   std::array<AxisCrossings, 3>& axes = buffers.axes;
   std::array<KeyedParts, 3>& keyed_parts = buffers.keyed_parts;
   bool yz_collected = false;  // keyed_parts[1] and [2] hold the whole range's Y and Z crossings
+  bool yz_sorted = false;     // and axes[1] and [2] those crossings sorted by column
   if (together) {
     RETURN_IF_ERROR(cancel.Check());
     std::vector<AxisCollection> collect{{0, {0, d.x}, &keyed_parts[0], expected[0]}};
@@ -925,7 +926,18 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     RETURN_IF_ERROR(RasterizeCrossings(in, tables, split_open, nullptr, in.mesh->triangles.size(),
                                        collect, in.run_crossings, &over_budget, cancel, &sample));
     buffers.NotePeak();
-    SortByColumn(in, collect[0], &axes[0]);
+    // Kept, the Y and Z crossings are sorted on a second thread while the first sorts X: the
+    // three sorts one after the other were a twentieth of a small job.
+    yz_collected = !over_budget;
+    yz_sorted = yz_collected && in.threads > 1;
+    ParallelForChunks(yz_sorted ? 2 : 1, yz_sorted ? 2u : 1u, 1, [&](size_t task, size_t, size_t) {
+      if (task == 0) {
+        SortByColumn(in, collect[0], &axes[0]);
+        return;
+      }
+      for (int axis = 1; axis < 3; ++axis)
+        if (spec.axes[axis]) SortByColumn(in, {axis, range, &keyed_parts[axis]}, &axes[axis]);
+    });
     buffers.NotePeak();
     times->together = true;
     times->together_dropped = over_budget;
@@ -933,8 +945,6 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
       for (int axis = 1; axis < 3; ++axis)
         for (auto& part : keyed_parts[axis]) Release(&part);
       plan_on_its_own();
-    } else {
-      yz_collected = true;
     }
   } else if (spec.axes[0]) {
     RETURN_IF_ERROR(cancel.Check());
@@ -978,7 +988,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     ResolveXColumns(in, tables, split_open, release, &buffers);
     // Only the winding refinement reads the X crossings after their toggles: otherwise Y takes
     // over their pages, already faulted in, when it has fewer of its own (a cold job: none).
-    if (!winding && !release && spec.axes[1] &&
+    if (!winding && !release && !yz_sorted && spec.axes[1] &&
         axes[1].crossings.capacity() < axes[0].crossings.capacity()) {
       axes[1].crossings.swap(axes[0].crossings);
       axes[1].offsets.swap(axes[0].offsets);
@@ -1171,7 +1181,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
       if (!spec.axes[axis]) continue;
       RETURN_IF_ERROR(cancel.Check());
       if (yz_collected) {
-        SortByColumn(in, {axis, run, &keyed_parts[axis]}, &axes[axis]);
+        if (!yz_sorted) SortByColumn(in, {axis, run, &keyed_parts[axis]}, &axes[axis]);
       } else {
         RETURN_IF_ERROR(CollectCrossings(in, tables, axis, split_open, triangles, count,
                                          axis == 1 ? y_slabs : run, cancel, &keyed_parts[0],
