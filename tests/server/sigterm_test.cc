@@ -25,9 +25,11 @@ class ServerProcess {
     char dir_template[] = "/tmp/voxelizer-sigterm-XXXXXX";
     dir_ = mkdtemp(dir_template);
     port_file_ = dir_ + "/port";
+    // No warm-up: the tests need their three jobs in flight at once, and a warmed worker ran
+    // them too fast for that under TSan (its fresh pages are what made them slow there).
     std::vector<std::string> args = {VOXELIZER_SERVER_BINARY, "--listen=127.0.0.1:0",
                                      "--port-file=" + port_file_, "--backend=cpu",
-                                     "--log-level=warn"};
+                                     "--log-level=warn", "--warmup-resolution=0"};
     args.insert(args.end(), flags.begin(), flags.end());
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
