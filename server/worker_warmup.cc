@@ -46,8 +46,8 @@ std::function<Status(gpu::Voxelizer&)> MakeWorkerWarmup(const WarmupOptions& opt
   return [options, sphere](gpu::Voxelizer& voxelizer) -> Status {
     const std::optional<Grid> grid = WarmupGrid(*sphere, options, voxelizer);
     if (!grid) {
-      spdlog::info("worker warm-up skipped: even a {}^3 grid would hold more than the {} MiB a "
-                   "worker keeps", kSmallestWarmup, options.keep_bytes >> 20);
+      spdlog::info("worker warm-up skipped: no grid of {}^3 down to {}^3 fits the {} MiB a "
+                   "worker keeps", options.resolution, kSmallestWarmup, options.keep_bytes >> 20);
       return Status::Ok();
     }
     const auto start = std::chrono::steady_clock::now();
