@@ -7,7 +7,7 @@
 // A helper woken onto the caller's CPU moves off it: Linux places a wakee beside its waker when
 // no CPU looks idle at that instant (in a server, the client or a gRPC thread was still running
 // on the other one), and then keeps both there while they are cache-hot, so a two-thread loop
-// ran on one core for up to 50 ms (docs/benchmarks.md, "Helpers woken onto the caller's CPU").
+// ran on one core for up to 50 ms (docs/benchmarks.md, "A fresh server's first job").
 #pragma once
 
 #include <algorithm>

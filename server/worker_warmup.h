@@ -2,8 +2,9 @@
 // that the first client's job finds what later jobs find (the sweep's buffers faulted in, the
 // helper threads started, glibc's arenas grown; on GL the shaders compiled), as Triton's
 // model warm-up does for its models. Without it a fresh server's first bun_zipper job at
-// 1024^3 sent its first runs at 55-62% of the call against 31-44% for later jobs: the kernel
-// zeroing the buffers' first pages on one thread (docs/benchmarks.md, "Worker warm-up").
+// 1024^3 sent its first runs at 51-57% of the call against 31-44% for later jobs: the kernel
+// zeroing the buffers' first pages on one thread (docs/benchmarks.md, "A fresh server's first
+// job").
 #pragma once
 
 #include <cstdint>

@@ -27,22 +27,6 @@ inline void SnappedExtent(int subpixel_bits, const glm::uvec3& dims, SnappedTria
   }
 }
 
-template <typename Vec>
-SnappedTriangle SnapTriangle(const Vec& p0, const Vec& p1, const Vec& p2, int subpixel_bits,
-                             const glm::uvec3& dims) {
-  const double scale = double(int64_t(1) << subpixel_bits);
-  SnappedTriangle t;
-  for (int k = 0; k < 3; ++k) {
-    t.p[0][k] = double(p0[k]);
-    t.p[1][k] = double(p1[k]);
-    t.p[2][k] = double(p2[k]);
-  }
-  for (int k = 0; k < 3; ++k)
-    for (int c = 0; c < 3; ++c) t.s[c][k] = SnapToSubpixel(t.p[c][k], scale);
-  SnappedExtent(subpixel_bits, dims, &t);
-  return t;
-}
-
 inline glm::i64vec3 SnapCorner(const glm::dvec3& p, int subpixel_bits) {
   const double scale = double(int64_t(1) << subpixel_bits);
   return {SnapToSubpixel(p.x, scale), SnapToSubpixel(p.y, scale), SnapToSubpixel(p.z, scale)};
@@ -63,6 +47,14 @@ SnappedTriangle SnapTriangle(const Vec& p0, const Vec& p1, const Vec& p2, const 
   }
   SnappedExtent(subpixel_bits, dims, &t);
   return t;
+}
+
+template <typename Vec>
+SnappedTriangle SnapTriangle(const Vec& p0, const Vec& p1, const Vec& p2, int subpixel_bits,
+                             const glm::uvec3& dims) {
+  return SnapTriangle(p0, p1, p2, SnapCorner(glm::dvec3(p0), subpixel_bits),
+                      SnapCorner(glm::dvec3(p1), subpixel_bits),
+                      SnapCorner(glm::dvec3(p2), subpixel_bits), subpixel_bits, dims);
 }
 
 template <int kAxis, bool kTolerance, typename Fn>
