@@ -178,6 +178,7 @@ Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, SolidVote v
   input.tie_sink = tie_sink_;
   input.run_crossings = run_crossings_;
   input.together = together_;
+  input.column_rows = column_rows_;
   SweepSpec spec;
   spec.axes = axes;
   spec.leak_aware = vote != SolidVote::kPlain;

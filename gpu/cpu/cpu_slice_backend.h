@@ -63,6 +63,8 @@ class CpuSliceBackend final : public SliceBackend {
   void set_run_crossings(uint64_t crossings) { run_crossings_ = crossings; }
   // Whether the sweep rasterizes the three axes in one pass (SweepInput::together). For tests.
   void set_together(SweepInput::Together together) { together_ = together; }
+  // How the sweep resolves a column of several passes (SweepInput::column_rows). For tests.
+  void set_column_rows(SweepInput::ColumnRows rows) { column_rows_ = rows; }
 
  private:
   uint64_t ScratchBytes() const;  // the pass-by-pass scratch volumes
@@ -79,6 +81,7 @@ class CpuSliceBackend final : public SliceBackend {
   std::pair<bool, bool> last_sweep_together_{false, false};
   uint64_t run_crossings_ = SweepInput().run_crossings;
   SweepInput::Together together_ = SweepInput::Together::kAuto;
+  SweepInput::ColumnRows column_rows_ = SweepInput::ColumnRows::kAuto;
   std::unique_ptr<SweepWorkspace> sweep_workspace_ = std::make_unique<SweepWorkspace>();
 };
 

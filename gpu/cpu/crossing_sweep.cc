@@ -146,7 +146,13 @@ SampledJob SampleJob(const SweepInput& in) {
   const size_t stride = std::max<size_t>(1, n / kSamples);
   std::vector<std::array<double, 3>> columns;  // per sample
   std::vector<double> work_before{0.0};        // per sample, and the total
+  // The samples lie far apart in memory, a few cache misses each: fetched a few samples ahead
+  // (the triangle first, then its corners), so that the misses overlap.
+  constexpr size_t kAhead = 8;
   for (size_t t = 0; t < n; t += stride) {
+    if (const size_t ahead = t + 2 * kAhead * stride; ahead < n) __builtin_prefetch(&mesh.triangles[ahead]);
+    if (const size_t ahead = t + kAhead * stride; ahead < n)
+      for (int c = 0; c < 3; ++c) __builtin_prefetch(&(*in.positions)[mesh.triangles[ahead][c]]);
     const glm::uvec3 tri = mesh.triangles[t];
     const glm::dvec3 p[3] = {(*in.positions)[tri[0]], (*in.positions)[tri[1]], (*in.positions)[tri[2]]};
     std::array<double, 3>& c = columns.emplace_back();
@@ -434,14 +440,33 @@ class SlabPlanner {
   std::vector<SlabRange> spans;  // per triangle: the slabs it may reach
 };
 
+// Toggles to parity along a row: a running XOR over its bits; words without toggles take the
+// carry as they are (most of a row is inside or outside).
+void PrefixXorRow(uint64_t* row, size_t rw) {
+  uint64_t carry = 0;
+  for (size_t w = 0; w < rw; ++w) {
+    uint64_t v = row[w];
+    if (v == 0) {
+      row[w] = carry;
+      continue;
+    }
+    v ^= v << 1; v ^= v << 2; v ^= v << 4; v ^= v << 8; v ^= v << 16; v ^= v << 32;
+    v ^= carry;
+    carry = (v >> 63) ? ~uint64_t(0) : 0;
+    row[w] = v;
+  }
+}
+
 // Resolves one column's crossings into toggle positions of its axis's signals: solid = OR of
 // the passes' parities (an open pass split by sign contributes its parity only where its
 // crossing total is even); where an open pass's total is odd the column leaks and the pass
 // contributes its winding estimate (gpu/vote.h, AccumulateOpenPass) to full / half.
 class ColumnResolver {
  public:
-  ColumnResolver(const PassPlan& plan, const JobTables& tables, int axis, uint32_t n, bool split_open)
-      : plan_(plan), tables_(tables), axis_(axis), n_(n), split_open_(split_open) {}
+  ColumnResolver(const PassPlan& plan, const JobTables& tables, int axis, uint32_t n, bool split_open,
+                 SweepInput::ColumnRows rows = SweepInput::ColumnRows::kAuto)
+      : plan_(plan), tables_(tables), axis_(axis), n_(n), split_open_(split_open), rows_mode_(rows),
+        slot_of_pass_(plan.passes.size(), kNoSlot) {}
 
   // Whether Resolve would say the column leaks: some split (open) pass crosses it an odd number
   // of times.
@@ -467,6 +492,7 @@ class ColumnResolver {
   template <typename Toggle>
   bool Resolve(const Crossing* begin, const Crossing* end, Toggle&& toggle) {
     if (begin == end) return false;
+    for (const Slot& s : slots_) slot_of_pass_[s.pass] = kNoSlot;
     slots_.clear();
     events_.clear();
     for (const Crossing* c = begin; c != end; ++c) {
@@ -491,6 +517,24 @@ class ColumnResolver {
     if (slots_.size() == 1 && !leaks) {
       for (const Event e : events_) toggle(EventK(e), kSolid);
       return false;
+    }
+    // A column of more than a few events whose slots' bit rows span few words for them is
+    // resolved on those rows: sorting its events was a third of the columns' resolution on
+    // 2CylinderEngine at 256^3. A few events sort faster than rows are made (bun_zipper's
+    // leaking columns).
+    const bool always_rows = rows_mode_ == SweepInput::ColumnRows::kAlways;
+    if (always_rows ? !events_.empty()
+                    : rows_mode_ == SweepInput::ColumnRows::kAuto && events_.size() > kRowMinEvents) {
+      uint32_t k_min = EventK(events_[0]), k_max = k_min;
+      for (const Event e : events_) {
+        k_min = std::min(k_min, EventK(e));
+        k_max = std::max(k_max, EventK(e));
+      }
+      const uint32_t first_word = k_min >> 6, words = (k_max >> 6) - first_word + 1;
+      if (always_rows || slots_.size() * words <= kRowWordsPerEvent * events_.size()) {
+        WalkRows(first_word, words, toggle);
+        return leaks;
+      }
     }
     // Events at one position may come in any order (the walk applies them all before it reads
     // the signals), so the slot and kind may sort with them: plain integers sort fastest (the
@@ -518,11 +562,15 @@ class ColumnResolver {
   }
   static uint32_t EventK(Event e) { return uint32_t(e >> 32); }
 
+  // A pass's slot from a table rather than a search of the slots: a column of 2CylinderEngine
+  // meets up to 26 passes.
   uint32_t SlotOf(uint32_t pass, bool split) {
-    for (size_t s = 0; s < slots_.size(); ++s)
-      if (slots_[s].pass == pass) return uint32_t(s);
-    slots_.push_back(Slot{pass, split});
-    return uint32_t(slots_.size() - 1);
+    uint32_t& slot = slot_of_pass_[pass];
+    if (slot == kNoSlot) {
+      slot = uint32_t(slots_.size());
+      slots_.push_back(Slot{pass, split});
+    }
+    return slot;
   }
 
   // Walks the sorted events, calling toggle where the signals change. kCounted: the slots giving
@@ -577,6 +625,84 @@ class ColumnResolver {
     }
   }
 
+  // Walk's toggles made from bit rows over words [first_word, first_word + words) of the
+  // column, which hold every event: each slot's parities (exits and entries apart when split)
+  // as toggles XORed in and then a running XOR, its signals 64 positions at a time
+  // (SlotSignalWords), their OR over the slots, and a toggle wherever that OR changes.
+  // Rows for more than kRowMinEvents events while slots x words <= kRowWordsPerEvent x events.
+  static constexpr size_t kRowMinEvents = 6, kRowWordsPerEvent = 2;
+  template <typename Toggle>
+  void WalkRows(uint32_t first_word, uint32_t words, Toggle& toggle) {
+    const size_t slots = slots_.size();
+    rows_.assign((2 * slots + 3) * words, 0);
+    uint64_t* parity = rows_.data();  // slot s: its parity or exits row at 2s, entries at 2s + 1
+    for (const Event e : events_) {
+      const uint32_t k = EventK(e), slot = uint32_t(e) >> 2;
+      const bool entry = (uint32_t(e) & 3) == kEntry;
+      parity[(2 * slot + entry) * words + (k >> 6) - first_word] ^= uint64_t(1) << (k & 63);
+    }
+    uint64_t* signal[3] = {parity + 2 * slots * words, parity + (2 * slots + 1) * words,
+                           parity + (2 * slots + 2) * words};  // solid, full, half
+    uint64_t head[3] = {0, 0, 0};  // the signals before the first event: every parity 0
+    for (size_t s = 0; s < slots; ++s) {
+      uint64_t* p = parity + 2 * s * words;
+      uint64_t* q = p + words;
+      PrefixXorRow(p, words);
+      if (slots_[s].split) PrefixXorRow(q, words);
+      for (uint32_t w = 0; w < words; ++w)
+        SlotSignalWords(slots_[s], p[w], q[w], &signal[0][w], &signal[1][w], &signal[2][w]);
+      SlotSignalWords(slots_[s], 0, 0, &head[0], &head[1], &head[2]);
+    }
+    constexpr uint8_t kBits[3] = {kSolid, kFull, kHalf};
+    // The signals below position 64 first_word: Walk's first toggle, at 0.
+    uint64_t carry[3] = {0, 0, 0};
+    if (first_word > 0) {
+      uint8_t mask = 0;
+      for (int i = 0; i < 3; ++i) {
+        carry[i] = head[i] & 1;
+        if (carry[i]) mask |= kBits[i];
+      }
+      if (mask) toggle(0, mask);
+    }
+    for (uint32_t w = 0; w < words; ++w) {
+      uint64_t change[3];
+      for (int i = 0; i < 3; ++i) {
+        const uint64_t v = signal[i][w];
+        change[i] = v ^ ((v << 1) | carry[i]);
+        carry[i] = v >> 63;
+      }
+      for (uint64_t any = change[0] | change[1] | change[2]; any != 0; any &= any - 1) {
+        const int b = std::countr_zero(any);
+        uint8_t mask = 0;
+        for (int i = 0; i < 3; ++i)
+          if ((change[i] >> b) & 1) mask |= kBits[i];
+        toggle(64 * (first_word + w) + uint32_t(b), mask);
+      }
+    }
+  }
+
+  // SlotSignals for 64 positions at once, ORed into solid, full and half: p the slot's parity
+  // bits (its exits' when split), q its entries'.
+  static void SlotSignalWords(const Slot& s, uint64_t p, uint64_t q, uint64_t* solid,
+                              uint64_t* full, uint64_t* half) {
+    if (!s.split) {
+      *solid |= p;
+      return;
+    }
+    if (!(s.total_exits ^ s.total_entries)) {
+      *solid |= p ^ q;
+      return;
+    }
+    // before = entries - exits, after = (total exits ^ exits) - (total entries ^ entries).
+    const uint64_t after_exits = (s.total_exits ? ~uint64_t(0) : 0) ^ p;
+    const uint64_t after_entries = (s.total_entries ? ~uint64_t(0) : 0) ^ q;
+    const uint64_t before_one = q & ~p, before_zero = ~(p ^ q);
+    const uint64_t after_one = after_exits & ~after_entries;
+    const uint64_t after_zero = ~(after_exits ^ after_entries);
+    *full |= before_one & after_one;
+    *half |= (before_one & after_zero) | (before_zero & after_one);
+  }
+
   // What one slot contributes at the current position.
   static uint8_t SlotSignals(const Slot& s) {
     if (!s.split) return s.parity ? kSolid : 0;
@@ -595,8 +721,12 @@ class ColumnResolver {
   const int axis_;
   const uint32_t n_;
   const bool split_open_;
+  const SweepInput::ColumnRows rows_mode_;
+  static constexpr uint32_t kNoSlot = ~uint32_t(0);
   std::vector<Slot> slots_;
+  std::vector<uint32_t> slot_of_pass_;  // kNoSlot for the passes the column has not met
   std::vector<Event> events_;
+  std::vector<uint64_t> rows_;  // WalkRows' bit rows
   std::vector<uint32_t> passes_;
 };
 
@@ -623,29 +753,14 @@ struct SlabPlanes {
   bool z_leaks = false;
 };
 
-// Toggles to parity along a row: a running XOR over its bits; words without toggles take the
-// carry as they are (most of a row is inside or outside).
-void PrefixXorRow(uint64_t* row, size_t rw) {
-  uint64_t carry = 0;
-  for (size_t w = 0; w < rw; ++w) {
-    uint64_t v = row[w];
-    if (v == 0) {
-      row[w] = carry;
-      continue;
-    }
-    v ^= v << 1; v ^= v << 2; v ^= v << 4; v ^= v << 8; v ^= v << 16; v ^= v << 32;
-    v ^= carry;
-    carry = (v >> 63) ? ~uint64_t(0) : 0;
-    row[w] = v;
-  }
-}
-
 int SignalIndex(uint8_t bit) { return bit == kSolid ? 0 : bit == kFull ? 1 : 2; }
 
-// X toggles (at slab k, row z, bit y), sorted by slab.
+// X toggles (at slab k, row z, bit y), sorted by slab. A toggle names its bit in a plane of rows
+// z (bit 64 rw z + y), so that the sweep's threads, which each apply the toggles of every slab
+// up to theirs, do not divide to find it.
 struct XToggles {
   std::vector<uint32_t> offsets;  // per slab
-  BigVector<std::pair<uint32_t, uint8_t>> toggles;  // (z * ny + y, signal mask)
+  BigVector<std::pair<uint32_t, uint8_t>> toggles;  // (bit 64 rw z + y, signal mask)
   std::vector<BigVector<std::pair<uint32_t, std::pair<uint32_t, uint8_t>>>> parts;  // per thread
 };
 
@@ -730,7 +845,7 @@ void ResolveXColumns(const SweepInput& in, const JobTables& tables, bool split_o
   for (auto& part : parts) part.clear();
   // Chunks of whole z rows, so that no two threads write one word of x_leak.
   ParallelForChunks(d.z, in.threads, 16, [&](size_t chunk, size_t zb, size_t ze) {
-    ColumnResolver resolver(*in.plan, tables, 0, d.x, split_open);
+    ColumnResolver resolver(*in.plan, tables, 0, d.x, split_open, in.column_rows);
     // On the thread's stack while it grows (the threads' vectors share cache lines).
     std::remove_reference_t<decltype(parts[chunk])> part;
     part.swap(parts[chunk]);
@@ -741,10 +856,11 @@ void ResolveXColumns(const SweepInput& in, const JobTables& tables, bool split_o
     for (uint32_t z = uint32_t(zb); z < ze; ++z)
       for (uint32_t y = 0; y < d.y; ++y) {
         const uint32_t key = y + d.y * z;
+        const uint32_t bit = uint32_t(size_t(z) * rw * 64 + y);  // in a plane of rows z
         const Crossing* c = x_axis.crossings.data();
         const bool leaks = resolver.Resolve(
             c + x_axis.offsets[key], c + x_axis.offsets[key + 1],
-            [&](uint32_t k, uint8_t mask) { part.push_back({k, {key, mask}}); });
+            [&](uint32_t k, uint8_t mask) { part.push_back({k, {bit, mask}}); });
         if (leaks) buffers->x_leak[size_t(z) * rw + (y >> 6)] |= uint64_t(1) << (y & 63);
       }
     part.swap(parts[chunk]);
@@ -885,6 +1001,11 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   buffers.peak = buffers.Bytes();
 
   const JobTables tables = MakeJobTables(in);
+  const bool plan_runs = spec.axes[1] || spec.axes[2];
+  // Not with the winding vote: it narrows the runs.
+  const bool may_be_together =
+      spec.axes[0] && plan_runs && !winding && in.together != SweepInput::Together::kNever;
+  const SampledJob sample = may_be_together ? SampleJob(in) : SampledJob{{-1.0, -1.0, -1.0}, {}, {}};
 
   // Y and Z crossings are collected a run of slabs at a time, so that a huge grid holds only a
   // run's; the X columns run through every slab and are collected whole, first. On a job whose
@@ -893,11 +1014,6 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   // turns out larger drops its Y and Z parts and plans its runs. The runs are planned during
   // the X collection's pass when the axes go apart (on a small job a pass of its own was a tenth
   // of the time), or in a pass of their own.
-  const bool plan_runs = spec.axes[1] || spec.axes[2];
-  // Not with the winding vote: it narrows the runs.
-  const bool may_be_together =
-      spec.axes[0] && plan_runs && !winding && in.together != SweepInput::Together::kNever;
-  const SampledJob sample = may_be_together ? SampleJob(in) : SampledJob{{-1.0, -1.0, -1.0}, {}, {}};
   const std::array<double, 3>& expected = sample.crossings;
   const bool together = may_be_together && (in.together == SweepInput::Together::kAlways ||
                                             in.run_crossings == 0 ||
@@ -1031,10 +1147,9 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     auto& x_state = state.x_state;
     for (; spec.axes[0] && state.x_next <= x; ++state.x_next)
       for (uint32_t t = x_toggles.offsets[state.x_next]; t < x_toggles.offsets[state.x_next + 1]; ++t) {
-        const auto [pos, mask] = x_toggles.toggles[t];
-        const uint32_t z = pos / d.y, y = pos % d.y;
-        for (uint8_t bit : {kSolid, kFull, kHalf})
-          if (mask & bit) ToggleBit(&x_state[SignalIndex(bit)][size_t(z) * rw], y);
+        const auto [bit, mask] = x_toggles.toggles[t];
+        for (uint8_t signal : {kSolid, kFull, kHalf})
+          if (mask & signal) ToggleBit(x_state[SignalIndex(signal)].data(), bit);
       }
     ColumnResolver& y_resolver = *state.y_resolver;
     ColumnResolver& z_resolver = *state.z_resolver;
@@ -1150,8 +1265,10 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   auto state_of = [&](size_t thread) -> SweepThreadState& {
     if (!states[thread]) {
       states[thread] = std::make_unique<SweepThreadState>(d, rw, signals);
-      states[thread]->y_resolver = std::make_unique<ColumnResolver>(plan, tables, 1, d.y, split_open);
-      states[thread]->z_resolver = std::make_unique<ColumnResolver>(plan, tables, 2, d.z, split_open);
+      states[thread]->y_resolver =
+          std::make_unique<ColumnResolver>(plan, tables, 1, d.y, split_open, in.column_rows);
+      states[thread]->z_resolver =
+          std::make_unique<ColumnResolver>(plan, tables, 2, d.z, split_open, in.column_rows);
     }
     return *states[thread];
   };

@@ -61,6 +61,10 @@ struct SweepInput {
   // drops its Y and Z crossings and goes on in runs; tests force both ways.
   enum class Together { kAuto, kAlways, kNever };
   Together together = Together::kAuto;
+  // How a column meeting several passes is resolved: kAuto picks, per column, sorting its
+  // crossings or bit rows of its passes' parities, by which costs less; tests force each.
+  enum class ColumnRows { kAuto, kAlways, kNever };
+  ColumnRows column_rows = ColumnRows::kAuto;
   WindingRefineOptions winding_options;  // SweepSpec::winding
 };
 

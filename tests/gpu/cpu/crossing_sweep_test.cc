@@ -1,7 +1,9 @@
 // The CPU backend's crossing sweep against the same backend driven pass by pass (the GL
 // backend's path, with the volumes and gpu/vote.h): equal voxel for voxel on every method, vote,
 // grouping, batching, mode and precision, on analytic shapes, the bundled meshes and, where the
-// shared data set is present, every mesh in it.
+// shared data set is present, every mesh in it; and the sweep's own ways of collecting and
+// resolving its columns (in runs, the axes apart or together, columns on bit rows or sorted)
+// equal to each other.
 #include "gpu/cpu/crossing_sweep.h"
 
 #include <chrono>
@@ -56,11 +58,13 @@ std::vector<Variant> Variants() {
 BitVolume RunJob(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options, bool sweep,
               CpuPrecision precision, VoxelizeStats* stats = nullptr,
               uint64_t run_crossings = SweepInput().run_crossings,
-              SweepInput::Together together = SweepInput::Together::kAuto) {
+              SweepInput::Together together = SweepInput::Together::kAuto,
+              SweepInput::ColumnRows rows = SweepInput::ColumnRows::kAuto) {
   auto backend = std::make_unique<CpuSliceBackend>(2, precision);
   backend->set_sweep(sweep);
   backend->set_run_crossings(run_crossings);
   backend->set_together(together);
+  backend->set_column_rows(rows);
   Voxelizer voxelizer(std::move(backend));
   StatusOr<VoxelizeResult> result = voxelizer.Voxelize(mesh, grid, options, CancelToken());
   EXPECT_TRUE(result.ok()) << result.status().ToString();
@@ -98,6 +102,12 @@ int ExpectSameVoxels(const std::string& name, const Mesh& mesh, const Grid& grid
                          SweepInput::Together::kAlways),
                   swept)
             << name << ", " << v.name << ", together past the budget";
+        // Every column of several passes resolved on bit rows, and every one sorted.
+        for (const auto rows : {SweepInput::ColumnRows::kAlways, SweepInput::ColumnRows::kNever})
+          EXPECT_EQ(RunJob(mesh, grid, v.options, true, precision, nullptr,
+                           SweepInput().run_crossings, SweepInput::Together::kAuto, rows),
+                    swept)
+              << name << ", " << v.name << ", columns on rows: " << (rows == SweepInput::ColumnRows::kAlways);
       }
       ++compared;
     }
