@@ -125,10 +125,24 @@ std::array<uint64_t, 3> EstimateCrossings(const Mesh& mesh, const Grid& grid) {
 
 uint64_t EstimateEngineBytes(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& options,
                              const EngineMemory& engine) {
-  // The preparation's temporaries are gone before the passes start. Its boundary edges are
-  // counted (a weld) only where, were every edge one, the preparation could be the peak.
+  // The preparation's temporaries are gone before the passes start, unless the crossings are
+  // collected meanwhile. Its boundary edges are counted (a weld) only where, were every edge
+  // one, the preparation could matter.
   const uint64_t job = EstimateJobBytes(mesh, grid, options, engine);
-  if (EstimatePrepBytes(mesh, options, 3 * uint64_t(mesh.triangles.size())) <= job) return job;
+  const uint64_t prep_bound = EstimatePrepBytes(mesh, options, 3 * uint64_t(mesh.triangles.size()));
+  const bool three_axes = options.method == Method::kGrouped || options.method == Method::kTraditional;
+  const bool early = engine.sweep && engine.threads >= 2 && options.mode == Mode::kSolid &&
+                     three_axes && options.vote != Vote::kWinding &&
+                     mesh.triangles.size() >= kEarlyCrossingsMinTriangles;
+  if (early) {
+    // The collection's tables of the input positions (in grid units, snapped, finite or not)
+    // and each input triangle's group (and, in the preparation, its input index).
+    const double tables = double(mesh.positions.size()) * (sizeof(glm::dvec3) + sizeof(glm::i64vec3) + 1) +
+                          double(mesh.triangles.size()) * 2 * sizeof(uint32_t);
+    const uint64_t prep = prep_bound <= job ? prep_bound : EstimatePrepBytes(mesh, options);
+    return job + prep + uint64_t(tables);
+  }
+  if (prep_bound <= job) return job;
   return std::max(job, EstimatePrepBytes(mesh, options));
 }
 

@@ -12,7 +12,8 @@
 //   kMaxVolumesPerJob bit volumes of the grid (JobVolumeBytes).
 // Before either, the preparation (gpu/mesh_prep.h) holds its own temporaries, the join of open
 // pieces along their seams above all (a triangle soup makes every edge a boundary edge); the
-// job's peak is the larger of the two stages.
+// job's peak is the larger of the two stages, or their sum where the sweep collects its
+// crossings while the mesh is prepared (kEarlyCrossingsMinTriangles).
 // Neither counts the caller's own output (a returned volume, a reply buffer): callers add it.
 // tests/gpu/job_memory_test.cc holds the sweep's estimate against the bytes it allocates.
 #pragma once
@@ -36,6 +37,10 @@ inline constexpr uint64_t kWindingRunBytes = uint64_t(32) << 20;
 // The winding vote's memory per triangle: the evaluator (bun_zipper's 69k triangles: 8.6 MiB,
 // 130 bytes each) and the boundary-edge sort (3 x 16 bytes), rounded up.
 inline constexpr double kWindingBytesPerTriangle = 200.0;
+
+// Meshes of at least this many triangles have a sweep job's crossings collected while the mesh
+// is prepared (gpu/cpu/crossing_sweep.h EarlyCrossings), on a sweep of two threads or more.
+inline constexpr size_t kEarlyCrossingsMinTriangles = 32768;
 
 struct EngineMemory {
   bool sweep = false;  // the worker's backend renders the whole solid (RendersWholeSolid)

@@ -81,7 +81,8 @@ struct Welded {
   std::vector<glm::uvec3> triangles;
 };
 
-Welded WeldAndFilter(const Mesh& mesh, PreparedMesh& out) {
+// With `kept_from`, each kept triangle's input index there.
+Welded WeldAndFilter(const Mesh& mesh, PreparedMesh& out, std::vector<uint32_t>* kept_from = nullptr) {
   Welded w;
   const size_t n = mesh.positions.size();
   const glm::vec3* in = mesh.positions.data();
@@ -125,6 +126,7 @@ Welded WeldAndFilter(const Mesh& mesh, PreparedMesh& out) {
     *wt = glm::uvec3(welded[t.x], welded[t.y], welded[t.z]);
     return wt->x != kNone && wt->y != kNone && wt->z != kNone;
   };
+  if (kept_from != nullptr) kept_from->reserve(mesh.triangles.size());
   for (const glm::uvec3& t : mesh.triangles) {
     glm::uvec3 wt;
     if (!weld(t, &wt)) {
@@ -143,6 +145,7 @@ Welded WeldAndFilter(const Mesh& mesh, PreparedMesh& out) {
       ++out.dropped_degenerate;
       continue;
     }
+    if (kept_from != nullptr) kept_from->push_back(uint32_t(&t - mesh.triangles.data()));
     w.triangles.push_back(wt);
   }
 
@@ -546,7 +549,8 @@ PreparedMesh PrepareMesh(const Mesh& mesh, const PrepOptions& options) {
     return out.stopped;
   };
   if (stopping()) return out;
-  Welded w = WeldAndFilter(mesh, out);
+  std::vector<uint32_t> kept_from;
+  Welded w = WeldAndFilter(mesh, out, options.source_groups ? &kept_from : nullptr);
   const size_t nv = w.positions.size();
   const size_t nt = w.triangles.size();
 
@@ -643,6 +647,11 @@ PreparedMesh PrepareMesh(const Mesh& mesh, const PrepOptions& options) {
     out.triangles.resize(nt);
     for (size_t i = 0; i < nt; ++i)
       out.triangles[cursor[group_of(tri_component[i])]++] = w.triangles[i];
+  }
+
+  if (options.source_groups) {
+    out.source_group.assign(mesh.triangles.size(), PreparedMesh::kDropped);
+    for (size_t i = 0; i < nt; ++i) out.source_group[kept_from[i]] = group_of(tri_component[i]);
   }
 
   // Renumber vertices by first use in the sorted list: positions hold only used vertices, and

@@ -33,6 +33,8 @@ struct PrepOptions {
   // with PreparedMesh::stopped set. Null: never. With threads > 1 it may be asked from two
   // threads at once (the join's shares).
   std::function<bool()> stop;
+  // Fill PreparedMesh::source_group.
+  bool source_groups = false;
 };
 
 struct Group {
@@ -57,6 +59,9 @@ struct PreparedMesh {
   uint64_t seam_bytes = 0;
   // PrepOptions::stop said so: the rest of the mesh is not to be used.
   bool stopped = false;
+  // With PrepOptions::source_groups: per input triangle, the group it went to, or kDropped.
+  static constexpr uint32_t kDropped = ~uint32_t(0);
+  std::vector<uint32_t> source_group;
 };
 
 // Edges used an odd number of times by `triangles` (three distinct corners each, below

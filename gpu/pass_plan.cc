@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include <glm/common.hpp>
+
 namespace voxel::gpu {
 namespace {
 
@@ -68,6 +70,14 @@ VoxelBox VoxelBoxOf(const Box3& bounds, const Grid& grid) {
     box.hi[a] = std::max(box.lo[a], std::isnan(hi) ? 0u : uint32_t(hi));
   }
   return box;
+}
+
+VoxelBox JobWindow(const Box3& bounds, const Grid& grid) {
+  VoxelBox window = VoxelBoxOf(bounds, grid);
+  if (bounds.empty) return window;
+  window.lo = glm::max(window.lo, glm::uvec3(1)) - glm::uvec3(1);
+  window.hi = glm::min(window.hi + glm::uvec3(1), grid.dims);
+  return window;
 }
 
 PassPlan PlanPasses(const PreparedMesh& mesh, const Grid& grid, bool batching) {

@@ -35,6 +35,12 @@ struct PassPlan {
 
 VoxelBox VoxelBoxOf(const Box3& bounds, const Grid& grid);
 
+// The voxels a job can set when its mesh lies in `bounds`: those whose centers lie in the box,
+// and one more on every side for surface voxels (a voxel's box reaches half a voxel past its
+// center), clamped to the grid. Beyond it the columns hold no crossing, or only crossings
+// already behind them.
+VoxelBox JobWindow(const Box3& bounds, const Grid& grid);
+
 // batching == false: one pass per group (the paper's cost), for comparison.
 PassPlan PlanPasses(const PreparedMesh& mesh, const Grid& grid, bool batching);
 

@@ -27,6 +27,18 @@ namespace voxel::gpu {
 
 class CancelToken;
 
+// What a whole-solid backend collects of a job from the input mesh while the engine prepares
+// it (SliceBackend::StartEarlyCrossings): Collect runs on threads() threads at once, each its own
+// `thread`, all but 0 from the start; thread 0 calls Confirm with the prepared mesh's window of
+// the grid (null: there is none, e.g. the preparation stopped) and, if that says yes, Collect.
+class EarlyCollection {
+ public:
+  virtual ~EarlyCollection() = default;
+  virtual unsigned threads() const = 0;
+  virtual void Collect(unsigned thread, const CancelToken& cancel) = 0;
+  virtual bool Confirm(const VoxelBox* window) = 0;
+};
+
 // Takes each finished row of a solid: row (x, z) of the job's grid, its y bits in
 // ceil(ny / 64) words (padding bits zero). Every row once; the rows of one x from one thread.
 using SolidRowSink = std::function<void(uint32_t x, uint32_t z, const uint64_t* bits)>;
@@ -68,8 +80,9 @@ class SliceBackend {
   virtual std::string Name() const = 0;
   // Takes the job's mesh and plan, which the caller keeps alive until End. Called once per job.
   virtual Status Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) = 0;
-  // Forgets Begin's mesh and plan (the job is over): until the next Begin, the Render calls
-  // fail FAILED_PRECONDITION instead of reading memory the caller freed.
+  // Forgets Begin's mesh and plan and StartEarlyCrossings' collection (the job is over): until
+  // the next Begin, the Render calls fail FAILED_PRECONDITION instead of reading memory the
+  // caller freed. May be called more than once.
   virtual void End() {}
   // Renders the parity of plan.passes[pass] along `axis` into `out` (dims = grid dims; the
   // column masks are used for open passes only and may be null otherwise). Adds the draws it
@@ -85,6 +98,15 @@ class SliceBackend {
   // Adds per-stage times to *stage_ms, the passes per axis to draws and the refinement's
   // counts to *winding.
   virtual bool RendersWholeSolid() const { return false; }
+  // Optional, for whole-solid backends: the crossings of a solid job of all three axes over the
+  // whole grid, collected from the input mesh while the engine prepares it (the CPU's:
+  // crossing_sweep.h EarlyCrossings), or null. The engine runs it before Begin; the backend
+  // takes what it collected in RenderSolid and forgets it at End.
+  virtual EarlyCollection* StartEarlyCrossings(const Mesh& mesh, const Grid& grid,
+                                               bool crop_to_mesh) {
+    (void)mesh, (void)grid, (void)crop_to_mesh;
+    return nullptr;
+  }
   virtual Status RenderSolid(const std::array<bool, 3>& axes, SolidVote vote,
                              const SolidRowSink& rows, bool ordered, uint32_t x_begin,
                              uint32_t x_end, std::array<uint32_t, 3>* draws,

@@ -9,6 +9,7 @@
 
 #include "gpu/grid_space.h"
 #include "gpu/host_winding.h"
+#include "gpu/parallel_for.h"
 #include "gpu/pass_plan.h"
 #include "gpu/slice_backend.h"
 #include "gpu/vote.h"
@@ -26,17 +27,11 @@ Grouping GroupingFor(const VoxelizeOptions& options) {
   return options.method == Method::kTraditional ? Grouping::kSingle : options.grouping;
 }
 
-// The voxels a job can set: those whose centers lie in the mesh's box, and one more on every
-// side for surface voxels (a voxel's box reaches half a voxel past its center), clamped to the
-// grid. Beyond it the columns hold no crossing, or only crossings already behind them.
-VoxelBox JobWindow(const PreparedMesh& mesh, const Grid& grid) {
+// The job's window of the grid (pass_plan.h JobWindow) for the prepared mesh.
+VoxelBox PreparedWindow(const PreparedMesh& mesh, const Grid& grid) {
   Box3 bounds;
   for (const Group& g : mesh.groups) bounds.Extend(g.bounds);
-  VoxelBox window = VoxelBoxOf(bounds, grid);
-  if (bounds.empty) return window;
-  window.lo = glm::max(window.lo, glm::uvec3(1)) - glm::uvec3(1);
-  window.hi = glm::min(window.hi + glm::uvec3(1), grid.dims);
-  return window;
+  return JobWindow(bounds, grid);
 }
 
 }  // namespace
@@ -149,7 +144,42 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
   prep_options.join_tolerance = options.join_tolerance_voxels * grid.voxel_size;
   prep_options.threads = std::max(1u, std::thread::hardware_concurrency());
   prep_options.stop = [&cancel] { return !cancel.Check().ok(); };
-  const PreparedMesh prepared = PrepareMesh(mesh, prep_options);
+  // A whole-solid backend may collect a solid job's crossings from the input mesh on its other
+  // threads while this one prepares the mesh (the preparation is mostly one thread's work); the
+  // preparation then keeps to this thread and names each input triangle's group.
+  const bool three_axes = options.method == Method::kGrouped || options.method == Method::kTraditional;
+  EarlyCollection* early =
+      backend_->RendersWholeSolid() && options.mode == Mode::kSolid && three_axes &&
+              options.vote != Vote::kWinding && whole_range
+          ? backend_->StartEarlyCrossings(mesh, grid, options.crop_to_mesh)
+          : nullptr;
+  // The backend forgets the collection (and the input mesh it reads) on every way out.
+  struct EndEarly {
+    SliceBackend* backend;
+    bool started;
+    ~EndEarly() {
+      if (started) backend->End();
+    }
+  } end_early{backend_.get(), early != nullptr};
+  PreparedMesh prepared;
+  double prep_ms = 0.0;
+  if (early == nullptr) {
+    prepared = PrepareMesh(mesh, prep_options);
+  } else {
+    prep_options.threads = 1;
+    prep_options.source_groups = true;
+    ParallelForChunks(early->threads(), early->threads(), 1, [&](size_t thread, size_t, size_t) {
+      if (thread > 0) {
+        early->Collect(unsigned(thread), cancel);
+        return;
+      }
+      prepared = PrepareMesh(mesh, prep_options);
+      prep_ms = MsSince(start);
+      const VoxelBox window = options.crop_to_mesh ? PreparedWindow(prepared, grid)
+                                                   : VoxelBox{glm::uvec3(0), grid.dims};
+      if (early->Confirm(prepared.stopped ? nullptr : &window)) early->Collect(0, cancel);
+    });
+  }
   if (prepared.stopped) {
     Status why = cancel.Check();
     return why.ok() ? Cancelled("job stopped during the mesh preparation") : why;
@@ -158,7 +188,7 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
   // The job runs on the window of the grid that the mesh can reach, so a cubic or padded grid
   // costs what the mesh's own box costs; the rest of the volume stays empty.
   VoxelBox window{glm::uvec3(0), grid.dims};
-  if (options.crop_to_mesh) window = JobWindow(prepared, grid);
+  if (options.crop_to_mesh) window = PreparedWindow(prepared, grid);
   const Grid full_grid = grid;  // what the caller gets back
   Grid job_grid = grid;
   job_grid.offset += window.lo;
@@ -170,7 +200,8 @@ StatusOr<VoxelizeStats> Voxelizer::Run(const Mesh& mesh, const Grid& grid,
   stats.components = prepared.components;
   stats.groups = uint32_t(prepared.groups.size());
   for (const Group& g : prepared.groups) stats.open_groups += g.closed ? 0 : 1;
-  stats.stage_ms["prep"] = MsSince(start);
+  // With early crossings, the preparation's own time (the collection beside it is drawing).
+  stats.stage_ms["prep"] = early != nullptr ? prep_ms : MsSince(start);
   if (job_grid.VoxelCount() == 0) {  // no triangle reaches the grid
     if (slabs != nullptr) {
       RETURN_IF_ERROR(EmitSlabs(nullptr, full_grid.dims, x_begin, x_end, *slabs, &stats.solid_voxels));

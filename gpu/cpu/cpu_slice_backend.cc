@@ -79,6 +79,21 @@ CpuSliceBackend::CpuSliceBackend(unsigned threads, CpuPrecision precision)
     : threads_(threads ? threads : std::max(1u, std::thread::hardware_concurrency())),
       precision_(precision) {}
 
+EarlyCollection* CpuSliceBackend::StartEarlyCrossings(const Mesh& mesh, const Grid& grid,
+                                                      bool crop_to_mesh) {
+  early_.reset();
+  const bool big = mesh.triangles.size() >= EarlyCrossings::kMinTriangles;
+  if (!sweep_ || threads_ < 2 || tie_sink_ != nullptr || early_mode_ == Early::kNever ||
+      together_ == SweepInput::Together::kNever ||
+      (early_mode_ == Early::kAuto && !big) || mesh.triangles.size() >= (size_t(1) << 31))
+    return nullptr;
+  early_ = std::make_unique<EarlyCrossings>(
+      mesh, grid, crop_to_mesh,
+      precision_ == CpuPrecision::kExact ? kExactSubpixelBits : kGlSubpixelBits,
+      precision_ == CpuPrecision::kGlCompatible, threads_, run_crossings_, sweep_workspace_.get());
+  return early_.get();
+}
+
 Status CpuSliceBackend::Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) {
   mesh_ = &mesh;
   plan_ = &plan;
@@ -179,6 +194,7 @@ Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, SolidVote v
   input.run_crossings = run_crossings_;
   input.together = together_;
   input.column_rows = column_rows_;
+  if (early_ && early_->usable()) input.early = early_.get();
   SweepSpec spec;
   spec.axes = axes;
   spec.leak_aware = vote != SolidVote::kPlain;
@@ -193,12 +209,13 @@ Status CpuSliceBackend::RenderSolid(const std::array<bool, 3>& axes, SolidVote v
   const Status swept = SweepSolid(input, spec, cancel, sweep_workspace_.get(), rows, &times);
   last_sweep_bytes_ = sweep_workspace_->peak_bytes();
   last_sweep_together_ = {times.together, times.together_dropped};
+  last_sweep_early_ = times.early;
   // Warm buffers make the next job's sweep faster, but a huge grid's are given back.
   sweep_workspace_->Trim(kKeptSweepBytes);
   RETURN_IF_ERROR(swept);
   // The stages keep the pass-by-pass names: drawing is collecting the crossings, and resolving
   // the columns is where the vote happens.
-  (*stage_ms)["draw"] = times.crossings_ms;
+  (*stage_ms)["draw"] = times.crossings_ms + (input.early ? input.early->joined_ms() : 0.0);
   (*stage_ms)["readback"] = 0.0;
   (*stage_ms)["vote"] = times.sweep_ms - times.winding_ms;
   if (spec.winding) (*stage_ms)["winding"] = times.winding_ms;

@@ -31,12 +31,18 @@ class CpuSliceBackend final : public SliceBackend {
     return precision_ == CpuPrecision::kExact ? "cpu" : "cpu (gl-compatible)";
   }
   Status Begin(const PreparedMesh& mesh, const Grid& grid, const PassPlan& plan) override;
-  void End() override { mesh_ = nullptr, plan_ = nullptr; }
+  void End() override {
+    mesh_ = nullptr, plan_ = nullptr;
+    early_.reset();
+  }
   Status RenderPass(int axis, uint32_t pass, const PassOutput& out, uint32_t* draws,
                     const CancelToken& cancel) override;
   Status RenderSurface(BitVolume* surface, const CancelToken& cancel) override;
   // The crossing sweep (crossing_sweep.h), unless turned off to drive RenderPass per pass.
   bool RendersWholeSolid() const override { return sweep_; }
+  // On the sweep with two threads or more, for meshes of EarlyCrossings::kMinTriangles or more
+  // (set_early_crossings changes that).
+  EarlyCollection* StartEarlyCrossings(const Mesh& mesh, const Grid& grid, bool crop_to_mesh) override;
   bool ExactGeometry() const override { return precision_ == CpuPrecision::kExact; }
   Status RenderSolid(const std::array<bool, 3>& axes, SolidVote vote, const SolidRowSink& rows,
                      bool ordered, uint32_t x_begin, uint32_t x_end, std::array<uint32_t, 3>* draws,
@@ -53,6 +59,8 @@ class CpuSliceBackend final : public SliceBackend {
   uint64_t last_sweep_bytes() const { return last_sweep_bytes_; }
   // How the last RenderSolid collected its crossings (SweepTimes::together, together_dropped).
   std::pair<bool, bool> last_sweep_together() const { return last_sweep_together_; }
+  // Whether the last RenderSolid took crossings collected while the mesh was prepared.
+  bool last_sweep_early() const { return last_sweep_early_; }
   static constexpr uint64_t kKeptSweepBytes = uint64_t(256) << 20;
 
   // When set, voxels whose value hinges on a near-tie are ORed into *ties per axis render (a
@@ -63,6 +71,10 @@ class CpuSliceBackend final : public SliceBackend {
   void set_run_crossings(uint64_t crossings) { run_crossings_ = crossings; }
   // Whether the sweep rasterizes the three axes in one pass (SweepInput::together). For tests.
   void set_together(SweepInput::Together together) { together_ = together; }
+  // Whether the sweep collects its crossings while the engine prepares the mesh: kAuto as
+  // StartEarlyCrossings says, kAlways on any mesh, kNever. For tests.
+  enum class Early { kAuto, kAlways, kNever };
+  void set_early_crossings(Early early) { early_mode_ = early; }
   // How the sweep resolves a column of several passes (SweepInput::column_rows). For tests.
   void set_column_rows(SweepInput::ColumnRows rows) { column_rows_ = rows; }
 
@@ -79,9 +91,12 @@ class CpuSliceBackend final : public SliceBackend {
   bool sweep_ = true;
   uint64_t last_sweep_bytes_ = 0;
   std::pair<bool, bool> last_sweep_together_{false, false};
+  bool last_sweep_early_ = false;
   uint64_t run_crossings_ = SweepInput().run_crossings;
   SweepInput::Together together_ = SweepInput::Together::kAuto;
   SweepInput::ColumnRows column_rows_ = SweepInput::ColumnRows::kAuto;
+  Early early_mode_ = Early::kAuto;
+  std::unique_ptr<EarlyCrossings> early_;  // this job's, until End
   std::unique_ptr<SweepWorkspace> sweep_workspace_ = std::make_unique<SweepWorkspace>();
 };
 

@@ -79,19 +79,23 @@ struct JobTables {
   std::vector<glm::i64vec3> snapped;  // each position snapped once (SnapCorner)
 };
 
-JobTables MakeJobTables(const SweepInput& in) {
+// for_collection: with what the rasterization takes (the snapped corners, each triangle's group)
+// besides each group's pass.
+JobTables MakeJobTables(const SweepInput& in, bool for_collection = true) {
   const PreparedMesh& mesh = *in.mesh;
   const PassPlan& plan = *in.plan;
   JobTables tables;
-  const std::vector<glm::dvec3>& positions = *in.positions;
-  tables.snapped.resize(positions.size());
-  ParallelFor(positions.size(), in.threads, [&](size_t b, size_t e) {
-    for (size_t v = b; v < e; ++v) tables.snapped[v] = SnapCorner(positions[v], in.subpixel_bits);
-  });
-  tables.group_of_triangle.resize(mesh.triangles.size());
-  for (uint32_t g = 0; g < mesh.groups.size(); ++g) {
-    const Group& group = mesh.groups[g];
-    std::fill_n(tables.group_of_triangle.begin() + group.first_triangle, group.triangle_count, g);
+  if (for_collection) {
+    const std::vector<glm::dvec3>& positions = *in.positions;
+    tables.snapped.resize(positions.size());
+    ParallelFor(positions.size(), in.threads, [&](size_t b, size_t e) {
+      for (size_t v = b; v < e; ++v) tables.snapped[v] = SnapCorner(positions[v], in.subpixel_bits);
+    });
+    tables.group_of_triangle.resize(mesh.triangles.size());
+    for (uint32_t g = 0; g < mesh.groups.size(); ++g) {
+      const Group& group = mesh.groups[g];
+      std::fill_n(tables.group_of_triangle.begin() + group.first_triangle, group.triangle_count, g);
+    }
   }
   tables.pass_of_group.resize(mesh.groups.size());
   for (uint32_t p = 0; p < plan.passes.size(); ++p)
@@ -981,7 +985,177 @@ Status DecideLeakingVoxels(const SweepInput& in, const JobTables& tables, SlabRa
   return cancel.Check();
 }
 
+// The early crossings' input triangles named by their groups, as RasterizeCrossings names them
+// for the prepared mesh: a dropped triangle's crossings go, a closed pass's are clipped to its
+// group's box along the axis, and those that then toggle nothing go unless their pass is open
+// and split (its totals count every crossing). Each thread its own parts.
+void AdoptEarlyCrossings(const SweepInput& in, const JobTables& tables, bool split_open,
+                         std::array<KeyedParts, 3>* keyed_parts) {
+  const std::vector<uint32_t>& source = in.mesh->source_group;
+  const PassPlan& plan = *in.plan;
+  const unsigned threads = unsigned((*keyed_parts)[0].size());
+  ParallelForChunks(threads, threads, 1, [&](size_t thread, size_t, size_t) {
+    for (int axis = 0; axis < 3; ++axis) {
+      const int w = AxisFrame(axis)[2];
+      const uint32_t n = in.grid.dims[w];
+      BigVector<KeyedCrossing>& part = (*keyed_parts)[axis][thread];
+      size_t kept = 0;
+      for (const KeyedCrossing& k : part) {
+        const uint32_t g = source[k.crossing.group_front >> 1];
+        if (g == PreparedMesh::kDropped) continue;
+        const Pass& pass = plan.passes[tables.pass_of_group[g]];
+        const uint32_t lo = pass.open ? 0 : plan.boxes[g].lo[w];
+        const uint32_t hi = pass.open ? n : plan.boxes[g].hi[w];
+        const uint32_t k0 = std::clamp(k.crossing.k0, lo, hi);
+        if (k0 >= hi && !(pass.open && split_open)) continue;
+        part[kept++] = {k.key, Crossing{k0, g << 1 | (k.crossing.group_front & 1)}};
+      }
+      part.resize(kept);
+    }
+  });
+}
+
 }  // namespace
+
+struct EarlyCrossings::State {
+  const Mesh& mesh;
+  Grid grid;  // the caller's
+  bool crop_to_mesh;
+  int subpixel_bits;
+  bool float_positions;
+  unsigned threads;
+  uint64_t yz_budget;
+  SweepWorkspace::Buffers* buffers;
+
+  Grid job_grid;  // the window's
+  VoxelBox window;
+  std::vector<glm::dvec3> positions;  // the input's, in the window's grid units
+  std::vector<glm::i64vec3> snapped;
+  std::vector<uint8_t> finite;
+  std::atomic<bool> ready{false};      // the tables above are made
+  std::atomic<bool> stopped{false};    // no crossing is to be used
+  std::atomic<bool> confirmed{false};  // by thread 0, after the preparation
+  std::atomic<size_t> next_block{0};
+  std::atomic<uint64_t> yz_crossings{0};
+  double joined_ms = 0.0;
+
+  void MakeTables();
+  void CollectBlocks(unsigned thread, const CancelToken& cancel);
+};
+
+EarlyCrossings::EarlyCrossings(const Mesh& mesh, const Grid& grid, bool crop_to_mesh,
+                               int subpixel_bits, bool float_positions, unsigned threads,
+                               uint64_t yz_budget, SweepWorkspace* workspace)
+    : state_(new State{mesh, grid, crop_to_mesh, subpixel_bits, float_positions,
+                       std::max(2u, threads), yz_budget, workspace->buffers.get()}) {}
+EarlyCrossings::~EarlyCrossings() = default;
+
+unsigned EarlyCrossings::threads() const { return state_->threads; }
+bool EarlyCrossings::usable() const { return state_->confirmed && !state_->stopped; }
+double EarlyCrossings::joined_ms() const { return state_->joined_ms; }
+
+bool EarlyCrossings::Confirm(const VoxelBox* window) {
+  State& s = *state_;
+  s.ready.wait(false, std::memory_order_acquire);
+  const bool same = window != nullptr && window->lo == s.window.lo && window->hi == s.window.hi;
+  if (!same) s.stopped = true;
+  s.confirmed = same;
+  return same;
+}
+
+void EarlyCrossings::Collect(unsigned thread, const CancelToken& cancel) {
+  State& s = *state_;
+  if (thread == 1) {
+    s.MakeTables();
+  } else {
+    s.ready.wait(false, std::memory_order_acquire);
+  }
+  const Clock::time_point start = Clock::now();
+  if (!s.stopped) s.CollectBlocks(thread, cancel);
+  if (thread == 0) s.joined_ms = MsSince(start);
+}
+
+// The window of the input's finite positions (the prepared mesh's, unless a position only
+// dropped triangles use lies outside it: Confirm then says no), and every position in its grid
+// units and snapped, as the backend and the sweep make them for the prepared mesh.
+void EarlyCrossings::State::MakeTables() {
+  const size_t n = mesh.positions.size();
+  finite.resize(n);
+  Box3 bounds;
+  for (size_t v = 0; v < n; ++v) {
+    const glm::vec3 p = mesh.positions[v];
+    finite[v] = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+    if (finite[v]) bounds.Extend(glm::dvec3(p));
+  }
+  window = crop_to_mesh ? JobWindow(bounds, grid) : VoxelBox{glm::uvec3(0), grid.dims};
+  job_grid = grid;
+  job_grid.offset += window.lo;
+  job_grid.dims = window.hi - window.lo;
+  if (job_grid.VoxelCount() == 0) stopped = true;
+  if (!stopped) {
+    positions.resize(n);
+    snapped.resize(n);
+    for (size_t v = 0; v < n; ++v) {
+      if (!finite[v]) continue;
+      glm::dvec3 g = job_grid.ToGrid(glm::dvec3(mesh.positions[v]));
+      if (float_positions) g = glm::dvec3(glm::vec3(g));
+      positions[v] = g;
+      snapped[v] = SnapCorner(g, subpixel_bits);
+    }
+    for (KeyedParts& parts : buffers->keyed_parts) {
+      parts.resize(threads);
+      for (auto& part : parts) part.clear();
+    }
+  }
+  ready.store(true, std::memory_order_release);
+  ready.notify_all();
+}
+
+// Blocks of input triangles taken in turn until none is left, each triangle's covered columns
+// on every axis, unclipped (FirstToggledVoxel over the whole column) and named by the triangle.
+void EarlyCrossings::State::CollectBlocks(unsigned thread, const CancelToken& cancel) {
+  constexpr size_t kBlock = 2048;
+  const glm::uvec3 dims = job_grid.dims;
+  const size_t vertex_count = positions.size();
+  // On the thread's stack while they grow: the threads' vectors lie side by side.
+  std::array<BigVector<KeyedCrossing>, 3> parts;
+  for (int a = 0; a < 3; ++a) parts[a].swap(buffers->keyed_parts[a][thread]);
+  for (size_t block = next_block++; block * kBlock < mesh.triangles.size() && !stopped;
+       block = next_block++) {
+    if (!cancel.Check().ok()) {
+      stopped = true;
+      break;
+    }
+    const size_t end = std::min(mesh.triangles.size(), (block + 1) * kBlock);
+    uint64_t yz = 0;
+    for (size_t t = block * kBlock; t < end; ++t) {
+      const glm::uvec3 tri = mesh.triangles[t];
+      if (tri.x >= vertex_count || tri.y >= vertex_count || tri.z >= vertex_count ||
+          !finite[tri.x] || !finite[tri.y] || !finite[tri.z])
+        continue;
+      const SnappedTriangle snapped_triangle =
+          SnapTriangle(positions[tri.x], positions[tri.y], positions[tri.z], snapped[tri.x],
+                       snapped[tri.y], snapped[tri.z], subpixel_bits, dims);
+      auto rasterize = [&](auto along) {
+        constexpr int axis = decltype(along)::value;
+        if (!MayCover(snapped_triangle, axis)) return;
+        constexpr auto frame = AxisFrame(axis);
+        const uint32_t nu = dims[frame[0]], nv = dims[frame[1]], n = dims[frame[2]];
+        RasterizeColumnsAlong<axis, false>(snapped_triangle, subpixel_bits, [&](const ColumnHit& hit, bool) {
+          parts[axis].push_back({ColumnKey(axis, hit.i, hit.j, nu, nv),
+                                 Crossing{FirstToggledVoxel(hit.depth, 0, n),
+                                          uint32_t(t) << 1 | uint32_t(hit.front)}});
+          if (axis != 0) ++yz;
+        });
+      };
+      rasterize(std::integral_constant<int, 0>());
+      rasterize(std::integral_constant<int, 1>());
+      rasterize(std::integral_constant<int, 2>());
+    }
+    if (yz_budget > 0 && yz_crossings.fetch_add(yz) + yz > yz_budget) stopped = true;
+  }
+  for (int a = 0; a < 3; ++a) parts[a].swap(buffers->keyed_parts[a][thread]);
+}
 
 Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken& cancel,
                   SweepWorkspace* workspace, const SolidRowSink& sink, SweepTimes* times) {
@@ -1000,12 +1174,17 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   SweepWorkspace::Buffers& buffers = *workspace->buffers;
   buffers.peak = buffers.Bytes();
 
-  const JobTables tables = MakeJobTables(in);
   const bool plan_runs = spec.axes[1] || spec.axes[2];
   // Not with the winding vote: it narrows the runs.
   const bool may_be_together =
       spec.axes[0] && plan_runs && !winding && in.together != SweepInput::Together::kNever;
-  const SampledJob sample = may_be_together ? SampleJob(in) : SampledJob{{-1.0, -1.0, -1.0}, {}, {}};
+  // The crossings collected while the mesh was prepared: those of all three axes over every slab.
+  const bool early = may_be_together && in.early != nullptr && in.early->usable() &&
+                     spec.axes[1] && spec.axes[2] && range.x_begin == 0 && range.x_end == d.x &&
+                     in.tie_sink == nullptr;
+  const JobTables tables = MakeJobTables(in, /*for_collection=*/!early);
+  const SampledJob sample = may_be_together && !early ? SampleJob(in)
+                                                      : SampledJob{{-1.0, -1.0, -1.0}, {}, {}};
 
   // Y and Z crossings are collected a run of slabs at a time, so that a huge grid holds only a
   // run's; the X columns run through every slab and are collected whole, first. On a job whose
@@ -1015,9 +1194,9 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   // the X collection's pass when the axes go apart (on a small job a pass of its own was a tenth
   // of the time), or in a pass of their own.
   const std::array<double, 3>& expected = sample.crossings;
-  const bool together = may_be_together && (in.together == SweepInput::Together::kAlways ||
-                                            in.run_crossings == 0 ||
-                                            expected[1] + expected[2] <= 0.85 * double(in.run_crossings));
+  const bool together = early || (may_be_together && (in.together == SweepInput::Together::kAlways ||
+                                                     in.run_crossings == 0 ||
+                                                     expected[1] + expected[2] <= 0.85 * double(in.run_crossings)));
   std::unique_ptr<SlabPlanner> planner;
   auto plan_on_its_own = [&] {
     planner = std::make_unique<SlabPlanner>(in);
@@ -1039,8 +1218,12 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     for (int axis = 1; axis < 3; ++axis)
       if (spec.axes[axis]) collect.push_back({axis, range, &keyed_parts[axis], expected[axis]});
     bool over_budget = false;
-    RETURN_IF_ERROR(RasterizeCrossings(in, tables, split_open, nullptr, in.mesh->triangles.size(),
-                                       collect, in.run_crossings, &over_budget, cancel, &sample));
+    if (early) {
+      AdoptEarlyCrossings(in, tables, split_open, &keyed_parts);
+    } else {
+      RETURN_IF_ERROR(RasterizeCrossings(in, tables, split_open, nullptr, in.mesh->triangles.size(),
+                                         collect, in.run_crossings, &over_budget, cancel, &sample));
+    }
     buffers.NotePeak();
     // Kept, the Y and Z crossings are sorted on a second thread while the first sorts X: the
     // three sorts one after the other were a twentieth of a small job.
@@ -1057,6 +1240,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
     buffers.NotePeak();
     times->together = true;
     times->together_dropped = over_budget;
+    times->early = early;
     if (over_budget) {
       for (int axis = 1; axis < 3; ++axis)
         for (auto& part : keyed_parts[axis]) Release(&part);

@@ -28,6 +28,7 @@
 namespace voxel::gpu {
 
 class CancelToken;
+class EarlyCrossings;
 
 struct SweepSpec {
   std::array<bool, 3> axes{true, true, true};  // axes drawn; one alone is taken as the result
@@ -66,6 +67,10 @@ struct SweepInput {
   enum class ColumnRows { kAuto, kAlways, kNever };
   ColumnRows column_rows = ColumnRows::kAuto;
   WindingRefineOptions winding_options;  // SweepSpec::winding
+  // Crossings of the three axes collected while the mesh was prepared (usable()): the sweep
+  // takes them instead of collecting its own, when it collects the axes together over the
+  // whole range.
+  EarlyCrossings* early = nullptr;
 };
 
 struct SweepTimes {
@@ -78,6 +83,7 @@ struct SweepTimes {
   // crossings passed the budget and were collected again in runs.
   bool together = false;
   bool together_dropped = false;
+  bool early = false;  // the crossings were collected while the mesh was prepared
 };
 
 // The crossings and toggle buffers of one job, kept between jobs so that a warm backend does
@@ -99,6 +105,49 @@ class SweepWorkspace {
 
   struct Buffers;
   std::unique_ptr<Buffers> buffers;
+};
+
+// A job's column crossings of all three axes collected from the input mesh's triangles while
+// the mesh is being prepared: the preparation is mostly one thread's work (5 of
+// 2CylinderEngine's 14 ms at 256^3, the collection 5 on two threads), so the job's other
+// threads collect meanwhile, and its first thread joins them once the prepared mesh has
+// confirmed the job's window. Each crossing names its input triangle until the sweep learns the
+// triangle's group (PreparedMesh::source_group): dropped triangles' crossings go then, and
+// closed groups' are clipped to their boxes. The same voxels as collecting after the
+// preparation (tests/gpu/cpu/crossing_sweep_test.cc).
+class EarlyCrossings final : public EarlyCollection {
+ public:
+  // On `threads` threads (at least two) for the caller's `grid`, cropped to the input
+  // positions' window when crop_to_mesh; the crossings go into `workspace` (its buffers for the
+  // axes collected together). Gives up, collecting nothing more, once the Y and Z crossings
+  // pass yz_budget (0: none).
+  EarlyCrossings(const Mesh& mesh, const Grid& grid, bool crop_to_mesh, int subpixel_bits,
+                 bool float_positions, unsigned threads, uint64_t yz_budget,
+                 SweepWorkspace* workspace);
+  ~EarlyCrossings();
+  EarlyCrossings(const EarlyCrossings&) = delete;
+  EarlyCrossings& operator=(const EarlyCrossings&) = delete;
+
+  // As EarlyCollection says. Confirm: whether the prepared mesh's window is the one the
+  // crossings are made on; if not, they stop.
+  unsigned threads() const override;
+  void Collect(unsigned thread, const CancelToken& cancel) override;
+  bool Confirm(const VoxelBox* window) override;
+  // Every triangle collected, on the confirmed window, within the budget: the sweep may take
+  // the crossings.
+  bool usable() const;
+  // The ms thread 0 spent collecting after the preparation.
+  double joined_ms() const;
+
+  // Below this many input triangles a job collects after its preparation: handing the
+  // collection to other threads costs more than it saves.
+  static constexpr size_t kMinTriangles = kEarlyCrossingsMinTriangles;
+
+  struct State;
+  State& state() { return *state_; }
+
+ private:
+  std::unique_ptr<State> state_;
 };
 
 // Hands every row of the voted solid to `sink` (slice_backend.h), on the sweep's threads:

@@ -681,6 +681,45 @@ TEST(MeshPrepTest, GroupsAreContiguousInFirstTriangleOrderAndKeepWinding) {
       EXPECT_EQ(p.positions[p.triangles[i][c]], b.positions[b.triangles[i][c]]);
 }
 
+// Each input triangle's group, for the crossings collected while the mesh is prepared: the
+// group whose triangles hold its corners' positions in its order, or kDropped.
+TEST(MeshPrepTest, SourceGroupsNameEachInputTrianglesGroup) {
+  Mesh m = Concat({MakeBox({10, 0, 0}, {11, 1, 1}), MakeUvSphere({0, 0, 0}, 1, 12, 6),
+                   MakeBoxWithoutFace({3, 3, 3}, {4, 4, 4}, BoxFace::kMaxZ)});
+  const uint32_t n = uint32_t(m.positions.size());
+  m.positions.push_back({std::numeric_limits<float>::quiet_NaN(), 0, 0});
+  m.triangles.insert(m.triangles.begin() + 5, {0, 0, 1});      // repeated index
+  m.triangles.insert(m.triangles.begin() + 40, {0, 1, n + 7});  // out of range
+  m.triangles.push_back({0, n, 1});                             // not finite
+  for (const Grouping grouping : {Grouping::kAdaptive, Grouping::kComponents, Grouping::kSingle}) {
+    PrepOptions o;
+    o.grouping = grouping;
+    o.source_groups = true;
+    const PreparedMesh p = PrepareMesh(m, o);
+    ExpectWellFormed(p);
+    ASSERT_EQ(p.source_group.size(), m.triangles.size());
+    // Kept triangles in input order, per group: the prepared groups' triangles in theirs.
+    std::vector<uint32_t> next(p.groups.size(), 0);
+    uint32_t dropped = 0;
+    for (size_t t = 0; t < m.triangles.size(); ++t) {
+      const uint32_t g = p.source_group[t];
+      if (g == PreparedMesh::kDropped) {
+        ++dropped;
+        continue;
+      }
+      ASSERT_LT(g, p.groups.size());
+      ASSERT_LT(next[g], p.groups[g].triangle_count);
+      const glm::uvec3 kept = p.triangles[p.groups[g].first_triangle + next[g]++];
+      for (int c = 0; c < 3; ++c)
+        EXPECT_EQ(p.positions[kept[c]], m.positions[m.triangles[t][c]]) << t << " corner " << c;
+    }
+    EXPECT_EQ(dropped, p.dropped_degenerate + p.dropped_invalid);
+    EXPECT_EQ(dropped, 3u);
+    for (size_t g = 0; g < p.groups.size(); ++g) EXPECT_EQ(next[g], p.groups[g].triangle_count);
+  }
+  EXPECT_TRUE(Prep(m, Grouping::kAdaptive).source_group.empty()) << "only when asked";
+}
+
 TEST(MeshPrepTest, InconsistentOrientationIsKeptAsGiven) {
   Mesh m = MakeBox({0, 0, 0}, {1, 1, 1});
   std::swap(m.triangles[3].y, m.triangles[3].z);  // one flipped triangle

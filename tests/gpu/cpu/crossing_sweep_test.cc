@@ -7,14 +7,17 @@
 #include "gpu/cpu/crossing_sweep.h"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include <glm/geometric.hpp>
 #include <glm/vec2.hpp>
 #include <gtest/gtest.h>
 
+#include "gpu/cpu/column_raster.h"
 #include "gpu/cpu/cpu_slice_backend.h"
 #include "gpu/pass_plan.h"
 #include "gpu/voxelizer.h"
@@ -59,18 +62,38 @@ BitVolume RunJob(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& opti
               CpuPrecision precision, VoxelizeStats* stats = nullptr,
               uint64_t run_crossings = SweepInput().run_crossings,
               SweepInput::Together together = SweepInput::Together::kAuto,
-              SweepInput::ColumnRows rows = SweepInput::ColumnRows::kAuto) {
-  auto backend = std::make_unique<CpuSliceBackend>(2, precision);
+              SweepInput::ColumnRows rows = SweepInput::ColumnRows::kAuto,
+              CpuSliceBackend::Early early = CpuSliceBackend::Early::kAuto, bool* took_early = nullptr) {
+  auto owned = std::make_unique<CpuSliceBackend>(2, precision);
+  CpuSliceBackend* backend = owned.get();
   backend->set_sweep(sweep);
   backend->set_run_crossings(run_crossings);
   backend->set_together(together);
   backend->set_column_rows(rows);
-  Voxelizer voxelizer(std::move(backend));
+  backend->set_early_crossings(early);
+  Voxelizer voxelizer(std::move(owned));
   StatusOr<VoxelizeResult> result = voxelizer.Voxelize(mesh, grid, options, CancelToken());
   EXPECT_TRUE(result.ok()) << result.status().ToString();
   if (!result.ok()) return BitVolume(grid.dims);
   if (stats) *stats = result->stats;
+  if (took_early) *took_early = backend->last_sweep_early();
   return std::move(result).value().volume;
+}
+
+// The sweep with its crossings collected while the mesh is prepared (forced on any mesh) and
+// after it: the same voxels. Returns whether the first took the early crossings.
+bool ExpectSameEarlyAndLate(const std::string& name, const Mesh& mesh, const Grid& grid,
+                            const VoxelizeOptions& options, CpuPrecision precision) {
+  bool took_early = false;
+  const BitVolume early = RunJob(mesh, grid, options, true, precision, nullptr,
+                                 SweepInput().run_crossings, SweepInput::Together::kAuto,
+                                 SweepInput::ColumnRows::kAuto, CpuSliceBackend::Early::kAlways,
+                                 &took_early);
+  const BitVolume late = RunJob(mesh, grid, options, true, precision, nullptr,
+                                SweepInput().run_crossings, SweepInput::Together::kAuto,
+                                SweepInput::ColumnRows::kAuto, CpuSliceBackend::Early::kNever);
+  EXPECT_EQ(early, late) << name << ", crossings collected while the mesh is prepared";
+  return took_early;
 }
 
 // Returns the number of variants compared.
@@ -88,6 +111,7 @@ int ExpectSameVoxels(const std::string& name, const Mesh& mesh, const Grid& grid
                                << by_pass.Count() << " solid pass by pass, " << swept.Count()
                                << " swept";
       EXPECT_EQ(stats.solid_voxels, by_pass.Count());
+      ExpectSameEarlyAndLate(name + ", " + v.name, mesh, grid, v.options, precision);
       if (precision == CpuPrecision::kExact) {
         // Swept in runs of slabs (as huge grids are): the same voxels.
         const BitVolume in_runs = RunJob(mesh, grid, v.options, true, precision, nullptr, 300);
@@ -192,6 +216,88 @@ TEST(CrossingSweepTest, TheAxesTogetherFallBackToRunsPastTheBudget) {
 }
 
 // ../shared/data/meshes beside the checkout (CI has it; a user's machine may not).
+// Three exactly collinear corners (a triangle the preparation drops) that still cover a column
+// center of some axis once snapped to `subpixel_bits`: found by trying offsets.
+bool FindCoveringSliver(int subpixel_bits, glm::vec3 (&corners)[3]) {
+  // In the plane z = 5.25, along y = 3.5 + (x - 4.5) dy / 2 + offset: through the center
+  // (4.5, 3.5) give or take a subpixel. The middle corner's y is half a subpixel off the grid
+  // the other two share, so snapping bends the line there, around that center. The steps are
+  // powers of two, so the corners' sums are exact and the corners collinear.
+  const float subpixel = std::ldexp(1.0f, -subpixel_bits);
+  for (int m = 1; m <= 4; ++m)
+    for (int step = -64; step <= 64; ++step)
+      for (const bool flip : {false, true}) {
+      const float dy = float(m) * 0x1p-11f + subpixel / 2.0f;
+      const float y = 3.5f - 0.75f * dy + float(step) * subpixel / 64.0f;
+        corners[0] = {3.0f, y, 5.25f};
+        corners[flip ? 2 : 1] = {5.0f, y + dy, 5.25f};
+        corners[flip ? 1 : 2] = {7.0f, y + 2.0f * dy, 5.25f};
+        const glm::dvec3 p[3] = {corners[0], corners[1], corners[2]};
+        if (glm::cross(p[1] - p[0], p[2] - p[0]) != glm::dvec3(0.0)) continue;
+        bool covers = false;
+        RasterizeColumns(2, p, subpixel_bits, 24, 24,
+                         [&](const ColumnHit&, bool covered) { covers |= covered; });
+        if (covers) return true;
+      }
+  return false;
+}
+
+// The crossings collected from the input mesh while it is prepared name input triangles: those
+// the preparation drops (repeated or collinear corners, an index out of range, a corner not
+// finite) must not count, and a position no kept triangle uses may widen the input's window
+// past the prepared mesh's, where the early crossings are of another grid and must not be used.
+TEST(CrossingSweepTest, EarlyCrossingsDropWhatThePreparationDrops) {
+  Mesh scene = MakeBox({2.5, 2.5, 2.5}, {10.5, 10.5, 10.5});
+  AppendMesh(scene, MakeBoxWithoutFace({3.2, 12.4, 1.7}, {9.9, 18.3, 7.1}, BoxFace::kMaxZ));
+  AppendMesh(scene, MakeUvSphere({17.0, 17.0, 4.0}, 3.0, 16, 8));
+  const uint32_t base = uint32_t(scene.positions.size());
+  // A collinear triangle inside the box (snapping can give it area), one with two corners at
+  // one position, one with an index out of range, one with a corner not finite.
+  scene.positions.push_back({3.0f, 3.0f, 3.0f});
+  scene.positions.push_back({5.0f, 4.0f, 3.5f});
+  scene.positions.push_back({7.0f, 5.0f, 4.0f});
+  scene.positions.push_back({5.0f, 4.0f, 3.5f});
+  scene.positions.push_back({std::nanf(""), 3.0f, 3.0f});
+  scene.triangles.push_back({base, base + 1, base + 2});
+  scene.triangles.push_back({base + 1, base + 3, base + 2});
+  scene.triangles.push_back({base, base + 1, base + 99});
+  scene.triangles.push_back({base, base + 4, base + 2});
+  const Grid grid = UnitGrid({24, 21, 19});
+  for (CpuPrecision precision : {CpuPrecision::kExact, CpuPrecision::kGlCompatible}) {
+    // And a collinear triangle that covers a column once snapped (GL's 1/256 subpixels; at
+    // 1/65536 none of these does): its crossings must go.
+    if (precision == CpuPrecision::kGlCompatible) {
+      Mesh with_sliver = scene;
+      glm::vec3 sliver[3];
+      ASSERT_TRUE(FindCoveringSliver(kGlSubpixelBits, sliver));
+      const uint32_t at = uint32_t(with_sliver.positions.size());
+      for (const glm::vec3& p : sliver) with_sliver.positions.push_back(p);
+      with_sliver.triangles.push_back({at, at + 1, at + 2});
+      for (const Variant& v : Variants()) {
+        if (v.options.mode != Mode::kSolid) continue;
+        const bool took_early = ExpectSameEarlyAndLate(std::string("a covering sliver, ") + v.name,
+                                                       with_sliver, grid, v.options, precision);
+        const bool three_axes = v.options.method == Method::kGrouped || v.options.method == Method::kTraditional;
+        EXPECT_EQ(took_early, three_axes && v.options.vote != Vote::kWinding) << v.name;
+      }
+    }
+    for (const Variant& v : Variants()) {
+      if (v.options.mode != Mode::kSolid) continue;
+      ExpectSameEarlyAndLate(std::string("dropped triangles, ") + v.name, scene, grid, v.options,
+                             precision);
+    }
+    VoxelizeOptions options;
+    EXPECT_TRUE(ExpectSameEarlyAndLate("dropped triangles", scene, grid, options, precision))
+        << "the early crossings were used";
+    // A position no triangle uses, beyond the kept triangles' window.
+    Mesh wider = scene;
+    wider.positions.push_back({40.0f, 30.0f, 30.0f});
+    EXPECT_FALSE(ExpectSameEarlyAndLate("a wider input window", wider, UnitGrid({48, 40, 40}),
+                                        options, precision))
+        << "crossings of another window were used";
+  }
+}
+
 TEST(CrossingSweepTest, SharedMeshesAreTheSameAsPassByPass) {
   const std::filesystem::path shared =
       std::filesystem::path(VOXEL_SOURCE_DIR).parent_path() / "shared" / "data" / "meshes";
