@@ -133,15 +133,22 @@ struct NoVisit {
 // Equal counts of triangles are not equal work: 2CylinderEngine's first half of triangles holds
 // 293k of its 355k crossings at 256^3 (its threads took 8.2 and 4.4 ms), and teapot's 992
 // triangles hold 118k, too few triangles to be split by count at all.
+// The share of the Y and Z crossings' budget a job's sample may expect for its three axes to be
+// collected in one pass (the sample's error, and the parts' room, take the rest).
+constexpr double kTogetherShare = 0.85;
+
 struct SampledJob {
   std::array<double, 3> crossings{0.0, 0.0, 0.0};
   std::vector<size_t> cuts;  // range r is [cuts[r], cuts[r + 1])
   std::vector<std::array<double, 3>> range_crossings;
 };
 
-SampledJob SampleJob(const SweepInput& in) {
-  const PreparedMesh& mesh = *in.mesh;
-  const size_t n = mesh.triangles.size();
+// Of `triangles` over `positions` (grid units), cut for `threads`; with `finite`, triangles with
+// an index out of range or a corner not finite count as no work (the input mesh's).
+SampledJob SampleJob(const std::vector<glm::uvec3>& triangles,
+                     const std::vector<glm::dvec3>& positions, unsigned threads,
+                     const std::vector<uint8_t>* finite = nullptr) {
+  const size_t n = triangles.size();
   constexpr size_t kSamples = 4096;
   // A triangle's work in crossings: its fetch, snapping and setup cost about four (measured on
   // bun_zipper, 2CylinderEngine and teapot at 256^3); and below about 16k crossings' worth a
@@ -153,18 +160,26 @@ SampledJob SampleJob(const SweepInput& in) {
   // The samples lie far apart in memory, a few cache misses each: fetched a few samples ahead
   // (the triangle first, then its corners), so that the misses overlap.
   constexpr size_t kAhead = 8;
+  auto usable = [&](const glm::uvec3& tri) {
+    for (int c = 0; c < 3; ++c)
+      if (tri[c] >= positions.size() || (finite != nullptr && !(*finite)[tri[c]])) return false;
+    return true;
+  };
   for (size_t t = 0; t < n; t += stride) {
-    if (const size_t ahead = t + 2 * kAhead * stride; ahead < n) __builtin_prefetch(&mesh.triangles[ahead]);
+    if (const size_t ahead = t + 2 * kAhead * stride; ahead < n) __builtin_prefetch(&triangles[ahead]);
     if (const size_t ahead = t + kAhead * stride; ahead < n)
-      for (int c = 0; c < 3; ++c) __builtin_prefetch(&(*in.positions)[mesh.triangles[ahead][c]]);
-    const glm::uvec3 tri = mesh.triangles[t];
-    const glm::dvec3 p[3] = {(*in.positions)[tri[0]], (*in.positions)[tri[1]], (*in.positions)[tri[2]]};
+      for (int c = 0; c < 3; ++c)
+        if (triangles[ahead][c] < positions.size()) __builtin_prefetch(&positions[triangles[ahead][c]]);
+    const glm::uvec3 tri = triangles[t];
     std::array<double, 3>& c = columns.emplace_back();
-    for (int axis = 0; axis < 3; ++axis) c[axis] = ExpectedColumns(p, axis) * double(stride);
+    if (usable(tri)) {
+      const glm::dvec3 p[3] = {positions[tri[0]], positions[tri[1]], positions[tri[2]]};
+      for (int axis = 0; axis < 3; ++axis) c[axis] = ExpectedColumns(p, axis) * double(stride);
+    }
     work_before.push_back(work_before.back() + kTriangleWork * double(stride) + c[0] + c[1] + c[2]);
   }
   const double total = work_before.back();
-  const size_t ranges = total < kSplitWork ? 1 : std::max(1u, in.threads);
+  const size_t ranges = total < kSplitWork ? 1 : std::max(1u, threads);
   SampledJob job;
   job.cuts.assign(ranges + 1, n);
   job.cuts[0] = 0;
@@ -1102,9 +1117,21 @@ void EarlyCrossings::State::MakeTables() {
       positions[v] = g;
       snapped[v] = SnapCorner(g, subpixel_bits);
     }
-    for (KeyedParts& parts : buffers->keyed_parts) {
+    // A job whose sample expects its Y and Z crossings past the budget is swept in runs, as the
+    // sweep decides for it: collecting them here would only be dropped.
+    const SampledJob sample = SampleJob(mesh.triangles, positions, threads, &finite);
+    if (yz_budget > 0 && sample.crossings[1] + sample.crossings[2] > kTogetherShare * double(yz_budget))
+      stopped = true;
+    // A cold part gets the room its share of the sample's expectation needs (the threads but 0
+    // collect most), not growth by doubling.
+    for (int axis = 0; axis < 3 && !stopped; ++axis) {
+      KeyedParts& parts = buffers->keyed_parts[axis];
       parts.resize(threads);
-      for (auto& part : parts) part.clear();
+      for (unsigned t = 0; t < threads; ++t) {
+        parts[t].clear();
+        const double share = t == 0 ? 0.5 / double(threads) : 1.0 / double(threads - 1);
+        parts[t].reserve(size_t(sample.crossings[axis] * 1.25 * std::min(1.0, share)) + 1024);
+      }
     }
   }
   ready.store(true, std::memory_order_release);
@@ -1183,7 +1210,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
                      spec.axes[1] && spec.axes[2] && range.x_begin == 0 && range.x_end == d.x &&
                      in.tie_sink == nullptr;
   const JobTables tables = MakeJobTables(in, /*for_collection=*/!early);
-  const SampledJob sample = may_be_together && !early ? SampleJob(in)
+  const SampledJob sample = may_be_together && !early ? SampleJob(in.mesh->triangles, *in.positions, in.threads)
                                                       : SampledJob{{-1.0, -1.0, -1.0}, {}, {}};
 
   // Y and Z crossings are collected a run of slabs at a time, so that a huge grid holds only a
@@ -1196,7 +1223,7 @@ Status SweepSolid(const SweepInput& in, const SweepSpec& spec, const CancelToken
   const std::array<double, 3>& expected = sample.crossings;
   const bool together = early || (may_be_together && (in.together == SweepInput::Together::kAlways ||
                                                      in.run_crossings == 0 ||
-                                                     expected[1] + expected[2] <= 0.85 * double(in.run_crossings)));
+                                                     expected[1] + expected[2] <= kTogetherShare * double(in.run_crossings)));
   std::unique_ptr<SlabPlanner> planner;
   auto plan_on_its_own = [&] {
     planner = std::make_unique<SlabPlanner>(in);
