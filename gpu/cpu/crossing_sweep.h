@@ -143,10 +143,8 @@ class EarlyCrossings final : public EarlyCollection {
   // collection to other threads costs more than it saves.
   static constexpr size_t kMinTriangles = kEarlyCrossingsMinTriangles;
 
-  struct State;
-  State& state() { return *state_; }
-
  private:
+  struct State;
   std::unique_ptr<State> state_;
 };
 
